@@ -1,0 +1,163 @@
+"""Command line: ``python -m vbi {modes,simulate,identify,sweep,bench} ...``.
+
+Every subcommand reads its inputs and validates them before anything is written; a
+user mistake prints one ``vbi: error: ...`` line on stderr and exits with status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import __version__
+from .errors import VbiError
+
+
+def _add_param_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("params", metavar="PARAMS.yaml", help="parameter file, e.g. parameters/paper.yaml")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one parameter (repeatable), e.g. --set roughness.iso_class=A")
+
+
+def _load_params(args):
+    from .parameters import load, parse_assignment
+    overrides = dict(parse_assignment(s) for s in args.overrides)
+    if getattr(args, "seed", None) is not None:
+        overrides["seed"] = args.seed
+    return load(args.params, overrides)
+
+
+# ----------------------------------------------------------------------------- modes
+def _cmd_modes(args) -> int:
+    import numpy as np
+    from . import beam
+    params = _load_params(args)
+    n = args.n_modes or params.integration.modes_of_interest
+    f, phi = beam.modes(params.bridge, n)
+    x = np.asarray(params.instrumented.positions_m or params.bridge_x_m, float)
+    H = beam.interpolation_matrix(params.bridge, x)
+    shapes = H @ phi
+    shapes = shapes / np.abs(shapes).max(axis=0, keepdims=True)
+    closed = [beam.timoshenko_frequency(params.bridge, k + 1) for k in range(len(f))]
+    if args.json:
+        json.dump({"frequencies_hz": [float(v) for v in f],
+                   "closed_form_hz": [float(v) for v in closed],
+                   "sensor_x_m": [float(v) for v in x],
+                   "shapes": [[float(v) for v in shapes[:, j]] for j in range(len(f))]},
+                  sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"# bare beam, {params.bridge.n_elements} Timoshenko elements; shapes normalised to unit maximum")
+    head = "mode  f_FE (Hz)  f_closed (Hz)  " + "  ".join(f"x={v:6.2f} m" for v in x)
+    print(head)
+    for j in range(len(f)):
+        comps = "  ".join(f"{v:+10.3f}" for v in shapes[:, j])
+        print(f"{j + 1:4d}  {f[j]:9.3f}  {closed[j]:13.3f}  {comps}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- simulate
+def _cmd_simulate(args) -> int:
+    import time
+    from . import simulation
+    params = _load_params(args)
+    traffic = profile = None
+    if args.traffic:
+        from . import traffic as traffic_mod
+        traffic = traffic_mod.read_csv(args.traffic)
+    if args.roughness:
+        from . import roughness
+        profile = roughness.read_csv(args.roughness)
+    if traffic is None:
+        traffic = simulation.default_traffic(params)
+    if profile is None:
+        profile = simulation.default_profile(params)
+    out = Path(args.out)
+    if out.exists() and out.is_dir():
+        raise VbiError(f"--out {out}: is a directory; give a file name such as run.npz")
+    progress = (not args.quiet) and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    rec = simulation.simulate(params, traffic, profile, duration_s=args.duration, progress=progress)
+    elapsed = time.perf_counter() - t0
+    # everything is computed: now write
+    if args.write_traffic:
+        from . import traffic as traffic_mod
+        traffic_mod.write_csv(traffic, args.write_traffic)
+    if args.write_profile:
+        from . import roughness
+        roughness.write_csv(profile, args.write_profile)
+    path = rec.save(out)
+    if not args.quiet:
+        print(f"vbi: wrote {path}: {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration_s:.1f} s), "
+              f"{rec.vehicle_acc.shape[1]} instrumented vehicles, {len(traffic)} moving vehicles, "
+              f"roughness {params.roughness.iso_class}, seed {params.seed}; {elapsed:.1f} s", file=sys.stderr)
+    return 0
+
+
+# ----------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="vbi", description=(
+        "Vehicle-bridge interaction and output-only modal identification from instrumented "
+        "vehicles parked on a bridge (Ercolessi et al. 2021)."))
+    ap.add_argument("--version", action="version", version=f"vbi {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("modes", help="natural frequencies and mode shapes of the bridge")
+    _add_param_args(p)
+    p.add_argument("--n-modes", type=int, default=None, help="number of modes (default: integration.modes_of_interest)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(func=_cmd_modes)
+
+    p = sub.add_parser("simulate", help="simulate traffic on the bridge and record the instrumented vehicles")
+    _add_param_args(p)
+    p.add_argument("--out", required=True, metavar="RUN.npz", help="record file to write")
+    p.add_argument("--seed", type=int, default=None, help="traffic/roughness seed (overrides the file)")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="record length in s (default: until the last vehicle has left)")
+    p.add_argument("--traffic", metavar="TRAFFIC.csv", help="replay this vehicle list instead of random traffic")
+    p.add_argument("--roughness", metavar="PROFILE.csv", help="use this road profile (x_m,r_m)")
+    p.add_argument("--write-traffic", metavar="CSV", help="also write the traffic used")
+    p.add_argument("--write-profile", metavar="CSV", help="also write the road profile used")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    p.set_defaults(func=_cmd_simulate)
+
+    try:
+        from . import identify
+        p = sub.add_parser("identify", help="FDD identification of a record at several noise levels")
+        identify.add_arguments(p)
+        p.set_defaults(func=identify.main)
+    except ImportError:  # pragma: no cover - module missing in a partial checkout
+        pass
+    try:
+        from . import sweep
+        p = sub.add_parser("sweep", help="run a chapter notebook over a parameter grid (papermill)")
+        sweep.add_arguments(p)
+        p.set_defaults(func=sweep.main)
+    except ImportError:  # pragma: no cover
+        pass
+    from . import bench
+    p = sub.add_parser("bench", help="measure the simulator and FDD speed and memory")
+    bench.add_arguments(p)
+    p.set_defaults(func=bench.main)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except VbiError as exc:
+        print(f"vbi: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # unwritable output, missing input given by the user
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"vbi: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("vbi: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # e.g. `vbi modes ... | head`
+        return 0

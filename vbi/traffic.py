@@ -1,0 +1,376 @@
+"""Random two-class traffic (Section 3.1, Table 4): who enters the road, when, how fast.
+
+A :class:`Traffic` is a table with one row per moving vehicle, ordered by entry time.
+Each vehicle is one sprung mass on one wheel (Eqs. 1-2 and 14-32): body mass ``m_v``,
+suspension stiffness ``k_v`` and damping ``c_v``, wheel mass ``m_w``, and a constant
+speed ``eta``.  ``entry_time_s`` is the time the vehicle is at the start of the approach
+segment (x = -approach_length); the simulation moves it at constant speed from there.
+
+:func:`generate` draws the paper's traffic: the class of every vehicle and all its
+properties from uniform distributions bounded as in Table 4, and the entry times from
+the random mutual distances.  :func:`write_csv` / :func:`read_csv` save and load the
+table (``traffic.csv``) so a run can be repeated or fed with measured traffic.
+
+Units are SI throughout: s, m/s, kg, N/m, N s/m.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import InputFileError, ParameterError
+from .parameters import TrafficSettings
+
+#: Traffic fields in order; the CSV calls ``vehicle_class`` simply ``class``.
+FIELDS = ("vehicle_class", "entry_time_s", "speed_m_s", "body_mass_kg", "stiffness_n_m",
+          "damping_n_s_m", "wheel_mass_kg")
+#: Header of ``traffic.csv``.
+CSV_COLUMNS = ("class",) + FIELDS[1:]
+_FLOAT_FIELDS = FIELDS[1:]
+
+# (field, allowed-test, what is allowed) for the value checks
+_RULES: tuple[tuple[str, Callable[[np.ndarray], np.ndarray], str], ...] = (
+    ("entry_time_s", lambda a: a >= 0.0, ">= 0"),
+    ("speed_m_s", lambda a: a > 0.0, "> 0"),
+    ("body_mass_kg", lambda a: a > 0.0, "> 0"),
+    ("stiffness_n_m", lambda a: a > 0.0, "> 0"),
+    ("damping_n_s_m", lambda a: a >= 0.0, ">= 0"),
+    ("wheel_mass_kg", lambda a: a >= 0.0, ">= 0"),
+)
+
+
+def _fmt(v: Any) -> str:
+    """Shortest exact text of a number for messages (``-2`` rather than ``-2.0``)."""
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return repr(v)
+    s = repr(f)
+    return s[:-2] if s.endswith(".0") else s
+
+
+def _check_values(cols: dict[str, np.ndarray], item: Callable[[str, int], str],
+                  prefix: str, row: Callable[[int], str]) -> None:
+    """Value checks shared by :class:`Traffic` and :func:`read_csv`.
+
+    ``item(field, i)`` names one cell (``traffic: speed_m_s[3]``); ``row(i)`` names a row
+    inside the sortedness message, which starts with ``prefix``.
+    """
+    names = cols["vehicle_class"]
+    for i, name in enumerate(names):
+        if not name or name != name.strip():
+            raise InputFileError(f"{item('vehicle_class', i)} = {str(name)!r}: must be a non-empty class name "
+                                 "without leading or trailing spaces")
+    for f in _FLOAT_FIELDS:
+        a = cols[f]
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            i = int(bad[0])
+            raise InputFileError(f"{item(f, i)} = {_fmt(a[i])}: must be a finite number")
+    for f, ok, allowed in _RULES:
+        a = cols[f]
+        bad = np.flatnonzero(~ok(a))
+        if bad.size:
+            i = int(bad[0])
+            raise InputFileError(f"{item(f, i)} = {_fmt(a[i])}: must be {allowed}")
+    t = cols["entry_time_s"]
+    down = np.flatnonzero(np.diff(t) < 0.0)
+    if down.size:
+        i = int(down[0]) + 1
+        raise InputFileError(f"{prefix}: entry_time_s must be non-decreasing; {row(i)} has {_fmt(t[i])} "
+                             f"after {_fmt(t[i - 1])}")
+
+
+@dataclass(frozen=True, eq=False)
+class Traffic:
+    """The moving vehicles, one array element per vehicle, sorted by entry time.
+
+    Fields (equal-length 1-D arrays, read-only):
+
+    ``vehicle_class``  class name (str), e.g. ``car`` or ``truck`` (Table 4 groups)
+    ``entry_time_s``   time at the start of the approach segment, s (>= 0, non-decreasing)
+    ``speed_m_s``      constant speed eta_i, m/s (> 0)
+    ``body_mass_kg``   sprung mass m_vi, kg (> 0)
+    ``stiffness_n_m``  suspension stiffness k_vi, N/m (> 0)
+    ``damping_n_s_m``  suspension damping c_vi, N s/m (>= 0)
+    ``wheel_mass_kg``  wheel mass m_wi, kg (>= 0)
+
+    A bad value raises :class:`~vbi.errors.InputFileError` naming field, index and value.
+    Two tables are equal when every field is bit-identical.
+    """
+    vehicle_class: np.ndarray
+    entry_time_s: np.ndarray
+    speed_m_s: np.ndarray
+    body_mass_kg: np.ndarray
+    stiffness_n_m: np.ndarray
+    damping_n_s_m: np.ndarray
+    wheel_mass_kg: np.ndarray
+
+    def __post_init__(self) -> None:
+        cols: dict[str, np.ndarray] = {}
+        for f in FIELDS:
+            raw = getattr(self, f)
+            try:
+                a = np.array(raw, dtype=str if f == "vehicle_class" else np.float64)
+            except (TypeError, ValueError):
+                raise InputFileError(f"traffic: {f} = {raw!r}: must be an array of "
+                                     f"{'class names' if f == 'vehicle_class' else 'numbers'}") from None
+            if a.ndim != 1:
+                raise InputFileError(f"traffic: {f} has shape {a.shape}: must be 1-D (one value per vehicle)")
+            cols[f] = a
+        n = len(cols["vehicle_class"])
+        for f in FIELDS[1:]:
+            if len(cols[f]) != n:
+                raise InputFileError(f"traffic: {f} has {len(cols[f])} values but vehicle_class has {n}: "
+                                     "all fields must have one value per vehicle")
+        _check_values(cols, lambda f, i: f"traffic: {f}[{i}]", "traffic", lambda i: f"entry_time_s[{i}]")
+        for f, a in cols.items():
+            a.flags.writeable = False  # the table is frozen, its arrays too
+            object.__setattr__(self, f, a)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def empty(cls) -> "Traffic":
+        """No vehicles."""
+        z = np.zeros(0)
+        return cls(np.zeros(0, dtype=str), z, z, z, z, z, z)
+
+    @classmethod
+    def single(cls, *, speed_m_s: float, body_mass_kg: float, stiffness_n_m: float,
+               damping_n_s_m: float = 0.0, wheel_mass_kg: float = 0.0, entry_time_s: float = 0.0,
+               vehicle_class: str = "single") -> "Traffic":
+        """One vehicle (for tests and single-passage studies); SI units as in the fields."""
+        return cls([vehicle_class], [entry_time_s], [speed_m_s], [body_mass_kg], [stiffness_n_m],
+                   [damping_n_s_m], [wheel_mass_kg])
+
+    # ------------------------------------------------------------------ queries
+    def __len__(self) -> int:
+        return len(self.entry_time_s)
+
+    def __getitem__(self, index: Any) -> "Traffic":
+        """Sub-table by slice, index array or boolean mask (must stay sorted by entry time)."""
+        if isinstance(index, (int, np.integer)):
+            index = slice(int(index), int(index) + 1 if int(index) != -1 else None)
+        return Traffic(*(getattr(self, f)[index] for f in FIELDS))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Traffic):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f), getattr(other, f)) for f in FIELDS)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        if len(self) == 0:
+            return "Traffic(0 vehicles)"
+        names, counts = np.unique(self.vehicle_class, return_counts=True)
+        mix = ", ".join(f"{n} {c}" for n, c in zip(names, counts))
+        return (f"Traffic({len(self)} vehicles: {mix}; entries {_fmt(self.entry_time_s[0])} .. "
+                f"{_fmt(self.entry_time_s[-1])} s)")
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The fields as ``{name: array}`` in :data:`FIELDS` order."""
+        return {f: getattr(self, f) for f in FIELDS}
+
+    def exit_time_s(self, road_length_m: float) -> np.ndarray:
+        """Time each vehicle has travelled ``road_length_m`` from its entry point, s.
+
+        With ``road_length_m`` = approach + bridge + exit this is when it leaves the road:
+        ``entry_time_s + road_length_m / speed_m_s``.
+        """
+        if (isinstance(road_length_m, bool) or not isinstance(road_length_m, (int, float, np.floating, np.integer))
+                or not math.isfinite(road_length_m) or road_length_m < 0):
+            raise ParameterError(f"road_length_m = {road_length_m!r}: must be a finite number >= 0 (m)")
+        return self.entry_time_s + float(road_length_m) / self.speed_m_s
+
+
+# --------------------------------------------------------------------------- generation
+def class_counts(settings: TrafficSettings) -> dict[str, int]:
+    """Vehicles per class: ``share * n_vehicles`` by largest-remainder rounding.
+
+    The counts sum to ``n_vehicles``; leftover vehicles go to the largest fractional
+    parts, ties to the class listed first.  900 vehicles at 0.5/0.5 give 450/450.
+    """
+    n = settings.n_vehicles
+    quota = [c.share * n for c in settings.classes]
+    base = [int(math.floor(q)) for q in quota]
+    left = n - sum(base)
+    order = sorted(range(len(quota)), key=lambda k: (-(quota[k] - base[k]), k))
+    for k in order[:max(left, 0)]:
+        base[k] += 1
+    return {c.name: b for c, b in zip(settings.classes, base)}
+
+
+def _as_generator(rng: Any) -> np.random.Generator:
+    if rng is None or isinstance(rng, bool):
+        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed")
+    try:
+        return np.random.default_rng(rng)  # a Generator is passed through unchanged
+    except (TypeError, ValueError):
+        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed") from None
+
+
+def generate(settings: TrafficSettings, rng: np.random.Generator | int) -> Traffic:
+    """Draw random traffic as in Section 3.1 and Table 4.
+
+    Parameters
+    ----------
+    settings : TrafficSettings
+        ``n_vehicles`` and the classes, each with a ``share`` and uniform bounds
+        ``[lower, upper]`` for speed (m/s), body mass (kg), stiffness (N/m), damping (N s/m)
+        and mutual distance (m); the wheel mass (kg) is fixed per class.
+    rng : numpy.random.Generator or int
+        The random stream (an int is used as a seed).
+
+    Returns
+    -------
+    Traffic
+        ``n_vehicles`` rows.  Vehicle 0 enters at t = 0; vehicle ``i + 1`` enters when
+        vehicle ``i`` has travelled its mutual distance ``d_i`` from the start of the
+        approach segment: ``entry[i+1] = entry[i] + d_i / speed[i]``.  Faster vehicles may
+        overtake slower ones (the paper allows it); ``d`` of the last vehicle is unused.
+
+    Notes
+    -----
+    Draw order (fixed, so a seed gives the same bits everywhere):
+
+    1. ``rng.permutation`` of the class labels, ``counts[k]`` copies of class ``k`` in the
+       order of ``settings.classes`` (counts from :func:`class_counts`);
+    2. ``u = rng.random((5, n))``; row 0 speed, 1 body mass, 2 stiffness, 3 damping,
+       4 mutual distance; each value is ``lower + (upper - lower) * u`` with the bounds of
+       the vehicle's class.
+
+    With ``n_vehicles = 0`` nothing is drawn and the table is empty.
+    """
+    rng = _as_generator(rng)
+    n = settings.n_vehicles
+    if n == 0:
+        return Traffic.empty()
+    classes = settings.classes
+    counts = class_counts(settings)
+    labels = rng.permutation(np.repeat(np.arange(len(classes)), [counts[c.name] for c in classes]))
+    u = rng.random((5, n))
+
+    def draw(row: int, attr: str) -> np.ndarray:
+        lo = np.array([getattr(c, attr)[0] for c in classes])[labels]
+        hi = np.array([getattr(c, attr)[1] for c in classes])[labels]
+        return lo + (hi - lo) * u[row]
+
+    speed = draw(0, "speed_m_s")
+    distance = draw(4, "mutual_distance_m")
+    entry = np.zeros(n)
+    entry[1:] = np.cumsum(distance[:-1] / speed[:-1])
+    return Traffic(
+        vehicle_class=np.array([c.name for c in classes])[labels],
+        entry_time_s=entry,
+        speed_m_s=speed,
+        body_mass_kg=draw(1, "body_mass_kg"),
+        stiffness_n_m=draw(2, "stiffness_n_m"),
+        damping_n_s_m=draw(3, "damping_n_s_m"),
+        wheel_mass_kg=np.array([c.wheel_mass_kg for c in classes], dtype=np.float64)[labels],
+    )
+
+
+# --------------------------------------------------------------------------- CSV
+def write_csv(traffic: Traffic, path: str | os.PathLike) -> Path:
+    """Write ``traffic`` to ``path`` (header :data:`CSV_COLUMNS`), atomically.
+
+    Numbers are written with ``repr``, the shortest text that reads back to the same
+    float, so :func:`read_csv` returns a bit-identical table.
+    """
+    path = Path(path)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    floats = [getattr(traffic, f) for f in _FLOAT_FIELDS]
+    for i, name in enumerate(traffic.vehicle_class):
+        w.writerow([str(name)] + [repr(float(a[i])) for a in floats])
+    _atomic_write(path, buf.getvalue())
+    return path
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise InputFileError(f"{path}: cannot write ({exc.strerror})") from None
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise InputFileError(f"{path}: cannot write ({exc.strerror})") from None
+        raise
+
+
+def read_csv(path: str | os.PathLike) -> Traffic:
+    """Read a table written by :func:`write_csv` (or by hand, or from measurements).
+
+    The header must name exactly the columns :data:`CSV_COLUMNS` (any order); blank
+    lines are skipped; rows must be sorted by ``entry_time_s``.  Any problem raises
+    :class:`~vbi.errors.InputFileError` with the file, line number, column and value.
+    """
+    header, rows = _read_table(path, CSV_COLUMNS, "traffic")
+    pos = {name: header.index(name) for name in CSV_COLUMNS}
+    lines = [ln for ln, _ in rows]
+    cols: dict[str, np.ndarray] = {"vehicle_class": np.array([r[pos["class"]] for _, r in rows], dtype=str)}
+    for f in _FLOAT_FIELDS:
+        vals = np.empty(len(rows))
+        for k, (ln, r) in enumerate(rows):
+            vals[k] = _number(path, ln, f, r[pos[f]])
+        cols[f] = vals
+    _check_values(cols, lambda f, i: f"{path}, line {lines[i]}, {'class' if f == 'vehicle_class' else f}",
+                  str(path), lambda i: f"line {lines[i]}")
+    return Traffic(**cols)
+
+
+def _number(path: Any, line: int, column: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise InputFileError(f"{path}, line {line}, {column} = {text!r}: not a number") from None
+
+
+def _read_table(path: str | os.PathLike, expected: tuple[str, ...], what: str
+                ) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    """Header and ``(line number, stripped fields)`` of each non-blank row of a CSV file."""
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.reader(fh)
+            table = [(reader.line_num, row) for row in reader]
+    except FileNotFoundError:
+        raise InputFileError(f"{path}: no such {what} file") from None
+    except IsADirectoryError:
+        raise InputFileError(f"{path}: is a directory, not a {what} CSV file") from None
+    except OSError as exc:
+        raise InputFileError(f"{path}: cannot read {what} file ({exc.strerror})") from None
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise InputFileError(f"{path}: not a readable {what} CSV file ({exc})") from None
+    table = [(ln, [c.strip() for c in row]) for ln, row in table if any(c.strip() for c in row)]
+    want = ", ".join(expected)
+    if not table:
+        raise InputFileError(f"{path}: empty file; expected a header line with columns {want}")
+    (hline, header), rows = table[0], table[1:]
+    for name in header:
+        if name not in expected:
+            raise InputFileError(f"{path}, line {hline}: unknown column {name!r}; expected columns {want}")
+        if header.count(name) > 1:
+            raise InputFileError(f"{path}, line {hline}: column {name!r} appears twice; expected columns {want}")
+    for name in expected:
+        if name not in header:
+            raise InputFileError(f"{path}, line {hline}: missing column {name!r}; expected columns {want}")
+    for ln, r in rows:
+        if len(r) != len(header):
+            raise InputFileError(f"{path}, line {ln}: {len(r)} fields, expected {len(header)} ({want})")
+    return header, rows
