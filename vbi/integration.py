@@ -64,10 +64,13 @@ def coefficients(alpha_m: float, alpha_f: float, dt: float) -> np.ndarray:
 # ----------------------------------------------------------------------------- band algebra
 @njit(cache=True)
 def band_lu(B, k_start):
-    """In-place LU (no pivoting) of band ``B`` (n x 7), eliminating pivots ``k_start..n-1``."""
+    """In-place LU (no pivoting) of band ``B`` (n x 7), eliminating pivots ``k_start..n-1``.
+
+    The diagonal of the result holds the reciprocals of the pivots."""
     n = B.shape[0]
     for k in range(k_start, n):
         inv = 1.0 / B[k, P]
+        B[k, P] = inv  # the solves multiply by the stored reciprocal pivot
         for i in range(k + 1, min(k + P + 1, n)):
             li = B[i, P + k - i] * inv
             B[i, P + k - i] = li
@@ -89,7 +92,7 @@ def band_solve(B, x):
         s = x[i]
         for j in range(i + 1, min(i + P + 1, n)):
             s -= B[i, P + j - i] * x[j]
-        x[i] = s / B[i, P]
+        x[i] = s * B[i, P]
 
 
 @njit(cache=True)
@@ -106,7 +109,7 @@ def band_solve_padded(B, xp):
         s = xp[P + i]
         for c in range(1, P + 1):
             s -= B[i, P + c] * xp[P + i + c]
-        xp[P + i] = s / B[i, P]
+        xp[P + i] = s * B[i, P]
 
 
 @njit(cache=True)
@@ -222,7 +225,7 @@ def _vehicle_on_bridge(N, dN, d2N, eta, mv, kv, cv, mw, g, rr, rdot, e,
 
 @njit(cache=True)
 def run_steps(k0, k1, co, L, ne,
-              Mb, Kb, a0r, a1r, Sbase, LUbase, partial, fixed,
+              MbT, KbT, a0r, a1r, Sbase, LUbase, partial, fixed,
               # parked (instrumented) vehicles
               px, pmv, pkv, pcv, pmw, pstate,
               # moving vehicles, sorted by entry time
@@ -292,11 +295,12 @@ def run_steps(k0, k1, co, L, ne,
             de[i] = d[i] + cd0 * v[i] + cd1 * a[i]
             wa[P + i] = am * a[i] + a0r * ve[i]   # M (am a0) + (a0r M) ve   (Rayleigh C)
             wk[P + i] = a1r * ve[i] + de[i]       # (a1r K) ve + K de
+        # column-wise over the transposed band: independent rows vectorise
         for i in range(n):
-            s = 0.0
-            for c in range(W):
-                s += Mb[i, c] * wa[i + c] + Kb[i, c] * wk[i + c]
-            res[i] = -s
+            res[i] = 0.0
+        for c in range(W):
+            for i in range(n):
+                res[i] -= MbT[c, i] * wa[i + c] + KbT[c, i] * wk[i + c]
         # moving vehicles: first element touched sets where the factorisation restarts
         e_min = ne
         for ii in range(counters[1]):

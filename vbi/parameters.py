@@ -66,11 +66,13 @@ def _number(path: str, value: Any, *, lo: float | None = None, hi: float | None 
 
 
 def _range_text(lo, hi, lo_open, hi_open) -> str:
+    def fmt(v):
+        return str(int(v)) if float(v).is_integer() and abs(v) < 1e12 else f"{v:g}"
     parts = []
     if lo is not None:
-        parts.append(f"{'>' if lo_open else '>='} {lo:g}")
+        parts.append(f"{'>' if lo_open else '>='} {fmt(lo)}")
     if hi is not None:
-        parts.append(f"{'<' if hi_open else '<='} {hi:g}")
+        parts.append(f"{'<' if hi_open else '<='} {fmt(hi)}")
     return (" " + " and ".join(parts)) if parts else ""
 
 
@@ -409,7 +411,7 @@ class Parameters:
             roughness=RoughnessSettings.from_dict(d["roughness"]),
             integration=Integration.from_dict(d["integration"]),
             record=RecordSettings.from_dict(d["record"]),
-            seed=_number("seed", d["seed"], lo=0, hi=2**63 - 1, integer=True),
+            seed=_number("seed", d["seed"], lo=0, hi=2**32 - 1, integer=True),
             source=source,
         )
         params._check_consistency()

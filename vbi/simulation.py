@@ -67,8 +67,8 @@ def n_samples(params: Parameters, traffic, duration_s: float | None = None) -> i
 class Model:
     """The arrays the kernel needs (built once per simulation)."""
     co: np.ndarray
-    Mb: np.ndarray
-    Kb: np.ndarray
+    MbT: np.ndarray        # band of [m_b], transposed (7 x n)
+    KbT: np.ndarray
     a0: float
     a1: float
     Sbase: np.ndarray
@@ -99,7 +99,7 @@ def build_model(params: Parameters, profile) -> Model:
     fixed = beam.fixed_dofs(ne)
     free = beam.free_dofs(ne)
     n = M.shape[0]
-    Mb, Kb = beam.to_band(M), beam.to_band(K)
+    MbT, KbT = beam.to_band(M).T.copy(), beam.to_band(K).T.copy()
     S = co[5] * M + co[6] * (a0 * M + a1 * K) + co[7] * K
     S[fixed, :] = 0.0
     S[:, fixed] = 0.0
@@ -128,7 +128,7 @@ def build_model(params: Parameters, profile) -> Model:
         e = integration.contact(x, L, ne, Nv, dNv, d2Nv)
         r, _ = integration.road(x, rx0, rdx, rr, rrp)
         pstate0[i, 0] = Nv @ d0[2 * e:2 * e + 4] + r
-    return Model(co, Mb, Kb, a0, a1, Sbase, LU, partial, fixed.astype(np.int64), d0, parked, pstate0)
+    return Model(co, MbT, KbT, a0, a1, Sbase, LU, partial, fixed.astype(np.int64), d0, parked, pstate0)
 
 
 def _profile_arrays(profile):
@@ -211,7 +211,7 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
     while k < ns - 1:
         k1 = min(k + CHUNK_STEPS, ns - 1)
         integration.run_steps(
-            k, k1, model.co, L, ne, model.Mb, model.Kb, model.a0, model.a1, model.Sbase, model.LUbase,
+            k, k1, model.co, L, ne, model.MbT, model.KbT, model.a0, model.a1, model.Sbase, model.LUbase,
             model.partial, model.fixed, px, pmv, pkv, pcv, pmw, pstate,
             entry, speed, vmv, vkv, vcv, vmw, vstate, x0, x1, active, counters,
             rx0, rdx, rr, rrp, params.integration.gravity_m_s2,
