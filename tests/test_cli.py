@@ -53,7 +53,10 @@ def test_simulate_writes_documented_record(tmp_path, capsys):
     assert rec.bridge_acc.shape == rec.bridge_disp.shape == (2001, 3)
     assert list(rec.sensor_x) == [7.5, 15.0, 22.5] and list(rec.bridge_x) == [7.5, 15.0, 22.5]
     assert rec.seed == 7 and rec.parameters["roughness"]["iso_class"] == "B"
-    assert rec.version
+    import vbi
+    from vbi.parameters import Parameters, load
+    assert rec.version == vbi.__version__ == rec.parameters["vbi_version"]
+    assert Parameters.from_dict(rec.parameters) == load(PAPER, {"seed": 7, "roughness.iso_class": "B"})
     # replaying the written traffic and profile gives the same bits
     out2 = tmp_path / "replay.npz"
     code, _, _ = run(["simulate", PAPER, "--out", str(out2), "--duration", "4", "--seed", "7",

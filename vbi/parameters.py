@@ -401,7 +401,9 @@ class Parameters:
 
     @classmethod
     def from_dict(cls, d: Mapping, source: str = "") -> "Parameters":
-        d = _mapping("", d, ("bridge", "instrumented", "traffic", "road", "roughness", "integration", "record", "seed"))
+        # "vbi_version" is written into records next to the parameters; it is not a parameter
+        d = _mapping("", d, ("bridge", "instrumented", "traffic", "road", "roughness", "integration", "record", "seed"),
+                     optional=("vbi_version",))
         bridge = Bridge.from_dict(d["bridge"])
         params = cls(
             bridge=bridge,
@@ -538,8 +540,12 @@ def to_dict(params: Parameters) -> dict:
     }
 
 
-def to_json(params: Parameters) -> str:
-    return json.dumps(to_dict(params), sort_keys=True)
+def to_json(params: Parameters, version: str | None = None) -> str:
+    """JSON of the parameter set; with ``version``, also the key ``vbi_version``."""
+    d = to_dict(params)
+    if version is not None:
+        d["vbi_version"] = version
+    return json.dumps(d, sort_keys=True)
 
 
 def digest(params: Parameters, *extra: Any) -> str:

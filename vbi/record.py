@@ -9,7 +9,7 @@ Keys of RUN.npz (all SI):
 ``bridge_disp``   (samples, n_points) bridge vertical displacement (upward +), m
 ``bridge_x``      (n_points,) the recorded bridge points, m
 ``seed``          the traffic/roughness seed
-``params``        the full parameter set as JSON
+``params``        the full parameter set as JSON, with the key ``vbi_version``
 ``version``       the vbi version that wrote the record
 
 Sample ``k`` is at time ``k / fs``; sample 0 is the static equilibrium under the parked vehicles.

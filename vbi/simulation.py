@@ -224,7 +224,7 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
     return Record(fs=1.0 / params.integration.dt_s, vehicle_acc=vacc,
                   sensor_x=np.asarray(params.instrumented.positions_m, float),
                   bridge_acc=bacc, bridge_disp=bdisp, bridge_x=pts, seed=params.seed,
-                  params=to_json(params), version=__version__)
+                  params=to_json(params, __version__), version=__version__)
 
 
 def _progress(total: int, enabled: bool):
