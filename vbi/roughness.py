@@ -17,11 +17,9 @@ linearly at the wheel positions.  Units: m, cycles/m, m^3/cycle.
 """
 from __future__ import annotations
 
-import csv
 import io
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -29,6 +27,7 @@ from typing import Any, Callable
 import numpy as np
 import scipy.signal
 
+from .csvio import atomic_write, number, read_table
 from .errors import InputFileError, ParameterError
 from .parameters import RoughnessSettings
 
@@ -306,20 +305,7 @@ def write_csv(profile: Profile, path: str | os.PathLike) -> Path:
     buf = io.StringIO()
     buf.write(",".join(CSV_COLUMNS) + "\n")
     buf.writelines(f"{float(x)!r},{float(r)!r}\n" for x, r in zip(profile.x_m, profile.r_m))
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise InputFileError(f"{path}: cannot write ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(buf.getvalue())
-        os.replace(tmp, path)
-    except BaseException as exc:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise InputFileError(f"{path}: cannot write ({exc.strerror})") from None
-        raise
+    atomic_write(path, buf.getvalue())
     return path
 
 
@@ -327,42 +313,13 @@ def read_csv(path: str | os.PathLike) -> Profile:
     """Read a profile written by :func:`write_csv` (or any ``x_m,r_m`` table on a uniform
     grid).  Problems raise :class:`~vbi.errors.InputFileError` naming file, line, column
     and value."""
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            reader = csv.reader(fh)
-            table = [(reader.line_num, [c.strip() for c in row]) for row in reader]
-    except FileNotFoundError:
-        raise InputFileError(f"{path}: no such profile file") from None
-    except IsADirectoryError:
-        raise InputFileError(f"{path}: is a directory, not a profile CSV file") from None
-    except OSError as exc:
-        raise InputFileError(f"{path}: cannot read profile file ({exc.strerror})") from None
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise InputFileError(f"{path}: not a readable profile CSV file ({exc})") from None
-    table = [(ln, row) for ln, row in table if any(row)]
-    want = ", ".join(CSV_COLUMNS)
-    if not table:
-        raise InputFileError(f"{path}: empty file; expected a header line with columns {want}")
-    (hline, header), rows = table[0], table[1:]
-    for name in header:
-        if name not in CSV_COLUMNS:
-            raise InputFileError(f"{path}, line {hline}: unknown column {name!r}; expected columns {want}")
-        if header.count(name) > 1:
-            raise InputFileError(f"{path}, line {hline}: column {name!r} appears twice; expected columns {want}")
-    for name in CSV_COLUMNS:
-        if name not in header:
-            raise InputFileError(f"{path}, line {hline}: missing column {name!r}; expected columns {want}")
+    header, rows = read_table(path, CSV_COLUMNS, "profile")
     cx, cr = header.index("x_m"), header.index("r_m")
     lines = [ln for ln, _ in rows]
     x = np.empty(len(rows))
     r = np.empty(len(rows))
     for k, (ln, row) in enumerate(rows):
-        if len(row) != len(header):
-            raise InputFileError(f"{path}, line {ln}: {len(row)} fields, expected {len(header)} ({want})")
-        for arr, col, name in ((x, cx, "x_m"), (r, cr, "r_m")):
-            try:
-                arr[k] = float(row[col])
-            except ValueError:
-                raise InputFileError(f"{path}, line {ln}, {name} = {row[col]!r}: not a number") from None
+        x[k] = number(path, ln, "x_m", row[cx])
+        r[k] = number(path, ln, "r_m", row[cr])
     _check_grid(x, r, str(path), lambda f, i: f"{path}, line {lines[i]}, {f}")
     return Profile(x, r)

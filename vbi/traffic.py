@@ -19,13 +19,13 @@ import csv
 import io
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from .csvio import atomic_write, number, read_table
 from .errors import InputFileError, ParameterError
 from .parameters import TrafficSettings
 
@@ -293,25 +293,8 @@ def write_csv(traffic: Traffic, path: str | os.PathLike) -> Path:
     floats = [getattr(traffic, f) for f in _FLOAT_FIELDS]
     for i, name in enumerate(traffic.vehicle_class):
         w.writerow([str(name)] + [repr(float(a[i])) for a in floats])
-    _atomic_write(path, buf.getvalue())
+    atomic_write(path, buf.getvalue())
     return path
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise InputFileError(f"{path}: cannot write ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise InputFileError(f"{path}: cannot write ({exc.strerror})") from None
-        raise
 
 
 def read_csv(path: str | os.PathLike) -> Traffic:
@@ -321,56 +304,17 @@ def read_csv(path: str | os.PathLike) -> Traffic:
     lines are skipped; rows must be sorted by ``entry_time_s``.  Any problem raises
     :class:`~vbi.errors.InputFileError` with the file, line number, column and value.
     """
-    header, rows = _read_table(path, CSV_COLUMNS, "traffic")
+    header, rows = read_table(path, CSV_COLUMNS, "traffic")
     pos = {name: header.index(name) for name in CSV_COLUMNS}
     lines = [ln for ln, _ in rows]
     cols: dict[str, np.ndarray] = {"vehicle_class": np.array([r[pos["class"]] for _, r in rows], dtype=str)}
     for f in _FLOAT_FIELDS:
         vals = np.empty(len(rows))
         for k, (ln, r) in enumerate(rows):
-            vals[k] = _number(path, ln, f, r[pos[f]])
+            vals[k] = number(path, ln, f, r[pos[f]])
         cols[f] = vals
     _check_values(cols, lambda f, i: f"{path}, line {lines[i]}, {'class' if f == 'vehicle_class' else f}",
                   str(path), lambda i: f"line {lines[i]}")
     return Traffic(**cols)
 
 
-def _number(path: Any, line: int, column: str, text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise InputFileError(f"{path}, line {line}, {column} = {text!r}: not a number") from None
-
-
-def _read_table(path: str | os.PathLike, expected: tuple[str, ...], what: str
-                ) -> tuple[list[str], list[tuple[int, list[str]]]]:
-    """Header and ``(line number, stripped fields)`` of each non-blank row of a CSV file."""
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            reader = csv.reader(fh)
-            table = [(reader.line_num, row) for row in reader]
-    except FileNotFoundError:
-        raise InputFileError(f"{path}: no such {what} file") from None
-    except IsADirectoryError:
-        raise InputFileError(f"{path}: is a directory, not a {what} CSV file") from None
-    except OSError as exc:
-        raise InputFileError(f"{path}: cannot read {what} file ({exc.strerror})") from None
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise InputFileError(f"{path}: not a readable {what} CSV file ({exc})") from None
-    table = [(ln, [c.strip() for c in row]) for ln, row in table if any(c.strip() for c in row)]
-    want = ", ".join(expected)
-    if not table:
-        raise InputFileError(f"{path}: empty file; expected a header line with columns {want}")
-    (hline, header), rows = table[0], table[1:]
-    for name in header:
-        if name not in expected:
-            raise InputFileError(f"{path}, line {hline}: unknown column {name!r}; expected columns {want}")
-        if header.count(name) > 1:
-            raise InputFileError(f"{path}, line {hline}: column {name!r} appears twice; expected columns {want}")
-    for name in expected:
-        if name not in header:
-            raise InputFileError(f"{path}, line {hline}: missing column {name!r}; expected columns {want}")
-    for ln, r in rows:
-        if len(r) != len(header):
-            raise InputFileError(f"{path}, line {ln}: {len(r)} fields, expected {len(header)} ({want})")
-    return header, rows
