@@ -224,6 +224,17 @@ def _vehicle_on_bridge(N, dN, d2N, eta, mv, kv, cv, mw, g, rr, rdot, e,
 
 
 @njit(cache=True)
+def _advance(state, j, qa, dt, gam, bet):
+    """Newmark update of row ``j`` = [q, q', q''] of a vehicle state with the new q''."""
+    q = state[j, 0]
+    qd = state[j, 1]
+    qdd = state[j, 2]
+    state[j, 0] = q + dt * qd + dt * dt * ((0.5 - bet) * qdd + bet * qa)
+    state[j, 1] = qd + dt * ((1.0 - gam) * qdd + gam * qa)
+    state[j, 2] = qa
+
+
+@njit(cache=True)
 def run_steps(k0, k1, co, L, ne,
               MbT, KbT, a0r, a1r, Sbase, LUbase, partial, fixed,
               # parked (instrumented) vehicles
@@ -391,13 +402,7 @@ def run_steps(k0, k1, co, L, ne,
             s = pr[ip]
             for i in range(4):
                 s += pz[ip, i] * a[b0 + i]
-            qa = s / pS[ip]
-            q = pstate[ip, 0]
-            qd = pstate[ip, 1]
-            qdd = pstate[ip, 2]
-            pstate[ip, 0] = q + dt * qd + dt * dt * ((0.5 - bet) * qdd + bet * qa)
-            pstate[ip, 1] = qd + dt * ((1.0 - gam) * qdd + gam * qa)
-            pstate[ip, 2] = qa
+            _advance(pstate, ip, s / pS[ip], dt, gam, bet)
             # measured acceleration: the body's own equation of motion (Eq. 1) at t_{n+1}
             e = contact(px[ip], L, ne, N, dN, d2N)
             b0 = 2 * e
@@ -417,13 +422,7 @@ def run_steps(k0, k1, co, L, ne,
                 b0 = 2 * me[ii]
                 for i in range(4):
                     s += mz[ii, i] * a[b0 + i]
-            qa = s / mS[ii]
-            q = vstate[j, 0]
-            qd = vstate[j, 1]
-            qdd = vstate[j, 2]
-            vstate[j, 0] = q + dt * qd + dt * dt * ((0.5 - bet) * qdd + bet * qa)
-            vstate[j, 1] = qd + dt * ((1.0 - gam) * qdd + gam * qa)
-            vstate[j, 2] = qa
+            _advance(vstate, j, s / mS[ii], dt, gam, bet)
             if x_start + speed[j] * (tn + dt - entry[j]) <= x_end:
                 active[kept] = j
                 kept += 1
