@@ -146,7 +146,14 @@ def modes(bridge: Bridge, n_modes: int | None = None, extra_mass: np.ndarray | N
         M = M + extra_mass
     f = free_dofs(bridge.n_elements)
     n = len(f) if n_modes is None else min(n_modes, len(f))
-    w2, v = scipy.linalg.eigh(K[np.ix_(f, f)], M[np.ix_(f, f)], subset_by_index=[0, n - 1])
+    Mf, Kf = M[np.ix_(f, f)], K[np.ix_(f, f)]
+    # Solve M v = (1/w^2) K v for the largest 1/w^2: K is well conditioned, while the mass
+    # matrix without rotary inertia is not (its rotation entries shrink like l^3), and a
+    # Cholesky factor of M would cost accuracy on fine meshes.
+    lam, v = scipy.linalg.eigh(Mf, Kf, subset_by_index=[len(f) - n, len(f) - 1])
+    lam, v = lam[::-1], v[:, ::-1]
+    w2 = 1.0 / lam
+    v = v / np.sqrt(np.einsum("ij,ik,kj->j", v, Mf, v))  # unit modal mass
     phi = np.zeros((M.shape[0], n))
     phi[f] = v
     for j in range(n):

@@ -66,6 +66,9 @@ class Record:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
         os.close(fd)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; records are ordinary files
         try:
             np.savez(tmp, fs=np.float64(self.fs), vehicle_acc=self.vehicle_acc, sensor_x=self.sensor_x,
                      bridge_acc=self.bridge_acc, bridge_disp=self.bridge_disp, bridge_x=self.bridge_x,

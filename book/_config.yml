@@ -1,0 +1,62 @@
+# Jupyter Book 1.x configuration (https://jupyterbook.org/en/stable/customize/config.html).
+# Build: `make book` (= jupyter-book build --all -W --keep-going book/) -> book/_build/html.
+# The build needs no network: no launch buttons, no repository links, no intersphinx.
+title: "vbi-oma: indirect bridge OMA from parked cars"
+author: vbi-oma contributors
+logo: ""
+exclude_patterns: [_build, Thumbs.db, .DS_Store, "**.ipynb_checkpoints", "nbval_sanitize.cfg"]
+only_build_toc_files: true
+
+execute:
+  # Re-execute a notebook only when its code changed (cache in book/_build/.jupyter_cache;
+  # `make book` drops that cache when vbi/ or parameters/ change, which jupyter-cache
+  # cannot see).  Long simulations are also cached by vbi.cache (.cache/vbi).
+  execute_notebooks: cache
+  timeout: 1200               # seconds per cell
+  allow_errors: false         # a failing cell is a build warning, an error under -W
+  stderr_output: remove-warn  # chapters must not write to stderr (use progress=False)
+  run_in_temp: false          # cells run in book/, so ../parameters/paper.yaml resolves
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - colon_fence
+    - dollarmath
+    - substitution
+
+bibtex_bibfiles:
+  - references.bib
+
+html:
+  use_edit_page_button: false
+  use_repository_button: false
+  use_issues_button: false
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  extra_footer: ""
+  comments:
+    hypothesis: false
+    utterances: false
+
+launch_buttons:
+  notebook_interface: classic
+  binderhub_url: ""
+  jupyterhub_url: ""
+  colab_url: ""
+  deepnote_url: ""
+  thebe: false
+
+repository:
+  url: ""
+  path_to_book: book
+  branch: main
+
+latex:
+  latex_documents:
+    targetname: vbi-oma.tex
+
+sphinx:
+  config:
+    bibtex_reference_style: author_year
+    html_show_copyright: false
+    nb_merge_streams: true

@@ -1,0 +1,310 @@
+"""On-disk cache of simulation records, so the book's chapters simulate each case once.
+
+An entry is keyed by a SHA-256 (:func:`cache_key`) of
+
+* the full parameter set (:func:`vbi.parameters.digest`),
+* the vbi version (``vbi.__version__``),
+* the source code of :mod:`vbi.simulation` and of every ``vbi`` module it imports,
+  directly or not (so editing the model invalidates old records even without a version
+  bump; editing e.g. the identification code does not),
+* the content of an explicit ``traffic`` / ``profile`` (their arrays, not their identity),
+* ``duration_s`` when given.
+
+Folder layout (``<dir>`` from :func:`cache_dir`)::
+
+    <dir>/<key>.npz    the Record (RUN.npz, see vbi.record)
+    <dir>/<key>.json   sidecar: key, version, code digest, parameter set, SHA-256 of the .npz
+    <dir>/<key>.lock   advisory lock (POSIX) serialising processes that want the same key
+
+An entry is used only if the sidecar parses, names the same key/version/code digest, the
+.npz bytes hash to the sidecar's SHA-256 and :meth:`vbi.record.Record.load` accepts the
+file.  Anything else (corrupt, truncated, stale) is removed and recomputed.  Both files are
+written to temporaries and renamed into place (``os.replace``), the .npz first, under the
+key's lock, so parallel papermill runs (``vbi sweep``, ``make -j``) neither corrupt an entry
+nor simulate the same case twice.
+"""
+from __future__ import annotations
+
+import ast
+import contextlib
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from . import __version__
+from .parameters import Parameters, digest, to_dict
+from .record import Record
+
+try:  # POSIX advisory locks; elsewhere entries are still written atomically
+    import fcntl
+except ImportError:  # pragma: no cover
+    fcntl = None
+
+ENV_VAR = "VBI_CACHE_DIR"
+_PACKAGE_DIR = Path(__file__).resolve().parent
+_CHUNK = 1 << 20
+
+
+# --------------------------------------------------------------------------- location
+def cache_dir(cache_dir: str | os.PathLike | None = None) -> Path:
+    """The cache folder: ``cache_dir``, else ``$VBI_CACHE_DIR``, else ``<repo>/.cache/vbi``
+    for a source checkout (the folder holding ``pyproject.toml`` next to ``vbi/``), else
+    ``$XDG_CACHE_HOME/vbi`` (default ``~/.cache/vbi``).  It is not created here."""
+    if cache_dir is not None:
+        return Path(cache_dir)
+    env = os.environ.get(ENV_VAR)
+    if env:
+        return Path(env)
+    repo = _PACKAGE_DIR.parent
+    if (repo / "pyproject.toml").is_file() and os.access(repo, os.W_OK):
+        return repo / ".cache" / "vbi"
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "vbi"
+
+
+# --------------------------------------------------------------------------- key
+def content_digest(obj: Any) -> str | None:
+    """SHA-256 of the arrays of a dataclass such as ``Traffic`` or ``Profile`` (None -> None).
+
+    Field names, dtypes, shapes and bytes enter the hash, so equal content gives equal
+    digests whatever object holds it.
+    """
+    if obj is None:
+        return None
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        items = [(f.name, getattr(obj, f.name)) for f in dataclasses.fields(obj)]
+    elif isinstance(obj, dict):
+        items = sorted(obj.items())
+    else:
+        raise TypeError(f"cannot hash {type(obj).__name__}: expected a dataclass of arrays")
+    h = hashlib.sha256(type(obj).__name__.encode())
+    for name, value in items:
+        a = np.asarray(value)
+        if a.dtype == object:
+            a = a.astype(str)
+        a = np.ascontiguousarray(a)
+        h.update(f"|{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _imported_vbi_modules(path: Path) -> set[str]:
+    """Names of the vbi modules ``path`` imports (static: ``from .x import``, ``import vbi.x``)."""
+    try:
+        tree = ast.parse(path.read_bytes(), filename=str(path))
+    except (OSError, SyntaxError):
+        return set()
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level == 1:
+                if node.module:
+                    names.add(node.module.split(".")[0])
+                else:
+                    names.update(a.name for a in node.names)
+            elif node.level == 0 and node.module and node.module.split(".")[0] == "vbi":
+                parts = node.module.split(".")
+                if len(parts) > 1:
+                    names.add(parts[1])
+                else:
+                    names.update(a.name for a in node.names)
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                parts = a.name.split(".")
+                if parts[0] == "vbi" and len(parts) > 1:
+                    names.add(parts[1])
+    return names
+
+
+def code_digest(root_module: str = "simulation", package_dir: Path = _PACKAGE_DIR) -> str:
+    """SHA-256 of ``vbi/<root_module>.py`` and of every vbi module it imports, transitively
+    (plus ``__init__.py``).  Missing modules simply do not contribute."""
+    seen: set[str] = set()
+    todo = [root_module, "__init__"]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        path = package_dir / f"{name}.py"
+        if not path.is_file():
+            sub = package_dir / name / "__init__.py"
+            if not sub.is_file():
+                continue
+            path = sub
+        todo.extend(_imported_vbi_modules(path) - seen)
+    h = hashlib.sha256()
+    for name in sorted(seen):
+        for path in (package_dir / f"{name}.py", package_dir / name / "__init__.py"):
+            if path.is_file():
+                h.update(f"|{name}|".encode())
+                h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def cache_key(params: Parameters, traffic=None, profile=None, *, duration_s: float | None = None,
+              code: str | None = None) -> str:
+    """The SHA-256 hex key of one simulation (see the module docstring for what enters it).
+
+    ``code`` is :func:`code_digest` (computed when None); pass it to keep one value for a
+    whole operation while the sources may be edited.
+    """
+    extra = {
+        "vbi_version": __version__,
+        "code": code_digest() if code is None else code,
+        "traffic": content_digest(traffic),
+        "profile": content_digest(profile),
+        "duration_s": duration_s,
+    }
+    return digest(params, extra)
+
+
+def cache_path(params: Parameters, traffic=None, profile=None, *, duration_s: float | None = None,
+               cache_dir: str | os.PathLike | None = None) -> Path:
+    """Path of the cached RUN.npz for this simulation (it may not exist yet)."""
+    return _dir(cache_dir) / f"{cache_key(params, traffic, profile, duration_s=duration_s)}.npz"
+
+
+def _dir(d) -> Path:
+    return cache_dir(d)
+
+
+# --------------------------------------------------------------------------- entries
+def _sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(_CHUNK), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _sidecar(npz: Path) -> Path:
+    return npz.with_suffix(".json")
+
+
+def _remove(npz: Path) -> None:
+    for p in (npz, _sidecar(npz)):
+        with contextlib.suppress(FileNotFoundError):
+            p.unlink()
+
+
+def check_entry(npz: str | os.PathLike, key: str, code: str | None = None) -> str | None:
+    """Why the entry at ``npz`` cannot be used, or None if it is valid for ``key``.
+
+    Reasons: ``"missing"``, ``"corrupt: ..."`` (unreadable sidecar or record, hash
+    mismatch) and ``"stale: ..."`` (another key, version or code digest).
+    """
+    npz = Path(npz)
+    if not npz.is_file() and not _sidecar(npz).is_file():
+        return "missing"
+    try:
+        meta = json.loads(_sidecar(npz).read_text())
+        if not isinstance(meta, dict):
+            raise ValueError("sidecar is not a JSON object")
+    except (OSError, ValueError) as exc:
+        return f"corrupt: sidecar unreadable ({exc})"
+    code = code_digest() if code is None else code
+    for field, want in (("key", key), ("version", __version__), ("code", code)):
+        if meta.get(field) != want:
+            return f"stale: {field} {meta.get(field)!r} != {want!r}"
+    try:
+        actual = _sha256_file(npz)
+    except OSError as exc:
+        return f"corrupt: record unreadable ({exc})"
+    if actual != meta.get("npz_sha256"):
+        return "corrupt: record bytes do not match the sidecar's SHA-256"
+    try:
+        rec = Record.load(npz)
+    except Exception as exc:  # InputFileError or anything numpy raises on a damaged zip
+        return f"corrupt: {exc}"
+    if rec.version != __version__:
+        return f"stale: record written by vbi {rec.version}"
+    return None
+
+
+@contextlib.contextmanager
+def _locked(path: Path):
+    """Exclusive advisory lock on ``path`` (created if needed) for the ``with`` block."""
+    if fcntl is None:  # pragma: no cover
+        yield
+        return
+    with open(path, "a") as f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+
+
+def _write_entry(npz: Path, record: Record, meta: dict) -> None:
+    """Record then sidecar, each via a temporary file renamed into place."""
+    record.save(npz)  # atomic (temporary + os.replace)
+    meta = dict(meta, npz_sha256=_sha256_file(npz))
+    fd, tmp = tempfile.mkstemp(dir=npz.parent, prefix=".tmp-", suffix=".json")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(meta, f, indent=1, sort_keys=True)
+            f.write("\n")
+        os.replace(tmp, _sidecar(npz))
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+# --------------------------------------------------------------------------- API
+def cached_simulate(params: Parameters, traffic=None, profile=None, *,
+                    cache_dir: str | os.PathLike | None = None, progress: bool = False,
+                    duration_s: float | None = None,
+                    simulate: Callable[..., Record] | None = None) -> Record:
+    """:func:`vbi.simulation.simulate` through the on-disk cache.
+
+    Parameters
+    ----------
+    params, traffic, profile, duration_s, progress
+        As for :func:`vbi.simulation.simulate` (``traffic``/``profile`` None: generated there
+        from ``params.seed``).  ``progress`` does not enter the key.
+    cache_dir
+        Cache folder; default :func:`cache_dir` (``$VBI_CACHE_DIR``, ``<repo>/.cache/vbi``,
+        ``~/.cache/vbi``).
+    simulate
+        The function run on a miss; default ``vbi.simulation.simulate`` (looked up at call
+        time).  Tests inject a fake here.
+
+    Returns
+    -------
+    Record
+        The cached record on a hit, else the freshly simulated one (also written to the cache).
+    """
+    if simulate is None:
+        from . import simulation
+        simulate = simulation.simulate
+    directory = _dir(cache_dir)
+    directory.mkdir(parents=True, exist_ok=True)
+    code = code_digest()
+    key = cache_key(params, traffic, profile, duration_s=duration_s, code=code)
+    npz = directory / f"{key}.npz"
+    with _locked(directory / f"{key}.lock"):
+        if check_entry(npz, key, code) is None:
+            return Record.load(npz)
+        _remove(npz)  # corrupt or stale (or absent): start clean
+        kwargs: dict[str, Any] = {"progress": progress}
+        if duration_s is not None:
+            kwargs["duration_s"] = duration_s
+        record = simulate(params, traffic, profile, **kwargs)
+        meta = {
+            "key": key,
+            "version": __version__,
+            "code": code,
+            "traffic_sha256": content_digest(traffic),
+            "profile_sha256": content_digest(profile),
+            "duration_s": duration_s,
+            "params": to_dict(params),
+        }
+        _write_entry(npz, record, meta)
+    return record
