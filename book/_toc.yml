@@ -9,3 +9,5 @@ format: jb-book
 root: intro
 chapters:
   - file: 01_bridge_model
+  - file: 02_traffic
+  - file: 03_roughness

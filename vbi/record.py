@@ -47,7 +47,8 @@ class Record:
 
     @property
     def duration_s(self) -> float:
-        return self.n_samples / self.fs
+        """Time of the last sample, s (sample 0 is at t = 0)."""
+        return (self.n_samples - 1) / self.fs
 
     @property
     def time_s(self) -> np.ndarray:
