@@ -14,6 +14,8 @@ bridge:                       # Table 1: simply supported Timoshenko beam
   n_elements: 60              # Section 3.1
   damping_ratio: 0.01         # Section 3.1: Rayleigh damping, 1 % ...
   damping_modes: [1, 3]       # ... on modes 1 and 3
+  contact_shape_functions: hermite  # Eq. (7), as the paper; or interdependent: the Timoshenko
+                              #   element's own deflection functions (see book, chapter 4)
 
 instrumented:                 # Table 3: vehicles at rest on the bridge (the sensors)
   positions_m: [7.5, 15.0, 22.5]   # L/4, L/2, 3L/4 (Section 3.1)

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 import scipy.linalg
+from numba import njit
 
 from .parameters import Bridge
 
@@ -74,10 +75,48 @@ def element_mass(rhoA: float, rhoI: float, EI: float, GAs: float, l: float,
 
 def hermite(xi: float, l: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cubic Hermitian shape functions N, dN/dx, d2N/dx2 at ``xi = (x - x_e) / l`` (Eq. 7)."""
-    x2, x3 = xi * xi, xi * xi * xi
-    N = np.array([1 - 3 * x2 + 2 * x3, l * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, l * (x3 - x2)])
-    dN = np.array([(-6 * xi + 6 * x2) / l, 1 - 4 * xi + 3 * x2, (6 * xi - 6 * x2) / l, 3 * x2 - 2 * xi])
-    d2N = np.array([(-6 + 12 * xi) / l ** 2, (-4 + 6 * xi) / l, (6 - 12 * xi) / l ** 2, (6 * xi - 2) / l])
+    return shape_functions(xi, l, 0.0)
+
+
+def element_phi(bridge: Bridge) -> float:
+    """Shear parameter phi = 12 E I / (G A_s l^2) of one element."""
+    EI, GAs, _, _ = _props(bridge)
+    l = bridge.element_length_m
+    return 12.0 * EI / (GAs * l * l)
+
+
+def contact_phi(bridge: Bridge) -> float:
+    """phi used in the contact shape functions: 0 (Eq. 7) unless ``interdependent``."""
+    return element_phi(bridge) if bridge.contact_shape_functions == "interdependent" else 0.0
+
+
+@njit(cache=True)
+def shape_into(xi, l, phi, N, dN, d2N):
+    """Deflection shape functions of an element, N, dN/dx, d2N/dx2 at ``xi = (x - x_e)/l``,
+    written into ``N, dN, d2N``.  ``phi = 0``: the cubic Hermitian functions of Eq. (7);
+    ``phi > 0``: those of the interdependent Timoshenko element (Friedman & Kosmatka 1993),
+    which reduce to Eq. (7) as phi -> 0."""
+    x2 = xi * xi
+    x3 = x2 * xi
+    c = 1.0 / (1.0 + phi)
+    N[0] = c * (1.0 - 3.0 * x2 + 2.0 * x3 + phi * (1.0 - xi))
+    N[1] = c * l * (xi - 2.0 * x2 + x3 + 0.5 * phi * (xi - x2))
+    N[2] = c * (3.0 * x2 - 2.0 * x3 + phi * xi)
+    N[3] = c * l * (x3 - x2 + 0.5 * phi * (x2 - xi))
+    dN[0] = c * (-6.0 * xi + 6.0 * x2 - phi) / l
+    dN[1] = c * (1.0 - 4.0 * xi + 3.0 * x2 + 0.5 * phi * (1.0 - 2.0 * xi))
+    dN[2] = c * (6.0 * xi - 6.0 * x2 + phi) / l
+    dN[3] = c * (3.0 * x2 - 2.0 * xi + 0.5 * phi * (2.0 * xi - 1.0))
+    d2N[0] = c * (-6.0 + 12.0 * xi) / (l * l)
+    d2N[1] = c * (-4.0 + 6.0 * xi - phi) / l
+    d2N[2] = c * (6.0 - 12.0 * xi) / (l * l)
+    d2N[3] = c * (6.0 * xi - 2.0 + phi) / l
+
+
+def shape_functions(xi: float, l: float, phi: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """N, N', N'' (see :func:`shape_into`) as new arrays."""
+    N, dN, d2N = np.empty(4), np.empty(4), np.empty(4)
+    shape_into(float(xi), float(l), float(phi), N, dN, d2N)
     return N, dN, d2N
 
 
@@ -89,13 +128,14 @@ def locate(x: float, L: float, n_elements: int) -> tuple[int, float]:
 
 
 def interpolation_matrix(bridge: Bridge, x) -> np.ndarray:
-    """Rows of {N}^T: ``w(x_j) = (H @ u)[j]`` for the global DOF vector ``u``."""
+    """Rows of {N}^T: ``w(x_j) = (H @ u)[j]`` for the global DOF vector ``u`` (with the
+    contact shape functions chosen in ``bridge.contact_shape_functions``)."""
     x = np.atleast_1d(np.asarray(x, dtype=float))
     n = 2 * (bridge.n_elements + 1)
     H = np.zeros((x.size, n))
     for j, xj in enumerate(x):
         e, xi = locate(xj, bridge.length_m, bridge.n_elements)
-        H[j, 2 * e:2 * e + 4] = hermite(xi, bridge.element_length_m)[0]
+        H[j, 2 * e:2 * e + 4] = shape_functions(xi, bridge.element_length_m, contact_phi(bridge))[0]
     return H
 
 

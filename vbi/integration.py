@@ -30,13 +30,17 @@ So the record never uses the raw acceleration variable of the beam:
 
 * instrumented vehicle acceleration: the body's own equation of motion (Eq. 1) at
   ``t_{n+1}`` from the computed displacements and velocities (exact for them);
-* bridge acceleration: ``(v_{n+1} - v_n) / dt = (1-g) a_n + g a_{n+1}``, the mean
-  acceleration of the step (centred at ``t_{n+1/2}`` for ``g = 1/2``).
+* bridge acceleration at ``t_n``: ``(v_{n+1} - v_{n-1}) / (2 dt)``, the mean of the two
+  steps' mean accelerations ``(v_{n+1} - v_n) / dt = (1-g) a_n + g a_{n+1}`` (second
+  order; the alternating component cancels).  The kernel therefore runs one step
+  beyond the last recorded sample.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from .beam import shape_into
 
 P = 3          # half-bandwidth
 W = 2 * P + 1  # band width
@@ -125,9 +129,14 @@ def band_matvec(B, x, out, scale):
 
 # ----------------------------------------------------------------------------- contact
 @njit(cache=True)
-def contact(x, L, ne, Nv, dNv, d2Nv):
-    """Element of the contact point ``x`` and its Hermitian N, N', N'' (Eq. 7), written
-    into ``Nv, dNv, d2Nv``; components on the fixed support deflections are zeroed."""
+def contact(x, L, ne, Nv, dNv, d2Nv, phi):
+    """Element of the contact point ``x`` and its shape functions N, N', N'', written into
+    ``Nv, dNv, d2Nv``; components on the fixed support deflections are zeroed.
+
+    ``phi = 0`` gives the cubic Hermitian functions of Eq. (7) (the paper's choice);
+    ``phi = 12 E I / (G A_s l^2)`` the deflection functions of the interdependent
+    Timoshenko element itself, which reduce to Eq. (7) as phi -> 0.
+    """
     l = L / ne
     e = int(x / l)
     if e > ne - 1:
@@ -135,20 +144,7 @@ def contact(x, L, ne, Nv, dNv, d2Nv):
     if e < 0:
         e = 0
     xi = (x - e * l) / l
-    x2 = xi * xi
-    x3 = x2 * xi
-    Nv[0] = 1.0 - 3.0 * x2 + 2.0 * x3
-    Nv[1] = l * (xi - 2.0 * x2 + x3)
-    Nv[2] = 3.0 * x2 - 2.0 * x3
-    Nv[3] = l * (x3 - x2)
-    dNv[0] = (-6.0 * xi + 6.0 * x2) / l
-    dNv[1] = 1.0 - 4.0 * xi + 3.0 * x2
-    dNv[2] = (6.0 * xi - 6.0 * x2) / l
-    dNv[3] = 3.0 * x2 - 2.0 * xi
-    d2Nv[0] = (-6.0 + 12.0 * xi) / (l * l)
-    d2Nv[1] = (-4.0 + 6.0 * xi) / l
-    d2Nv[2] = (6.0 - 12.0 * xi) / (l * l)
-    d2Nv[3] = (6.0 * xi - 2.0) / l
+    shape_into(xi, l, phi, Nv, dNv, d2Nv)
     if e == 0:
         Nv[0] = 0.0
         dNv[0] = 0.0
@@ -235,7 +231,7 @@ def _advance(state, j, qa, dt, gam, bet):
 
 
 @njit(cache=True)
-def run_steps(k0, k1, co, L, ne,
+def run_steps(k0, k1, co, L, ne, phic,
               MbT, KbT, a0r, a1r, Sbase, LUbase, partial, fixed,
               # parked (instrumented) vehicles
               px, pmv, pkv, pcv, pmw, pstate,
@@ -318,7 +314,7 @@ def run_steps(k0, k1, co, L, ne,
             j = active[ii]
             xa = x_start + speed[j] * (ta - entry[j])
             if 0.0 <= xa <= L:
-                e = contact(xa, L, ne, N, dN, d2N)
+                e = contact(xa, L, ne, N, dN, d2N, phic)
                 if e < e_min:
                     e_min = e
         if e_min < ne:
@@ -335,7 +331,7 @@ def run_steps(k0, k1, co, L, ne,
                     S[i, c] = Sbase[i, c]
         # parked vehicles: constant matrix part is in Sbase, residual every step
         for ip in range(npk):
-            e = contact(px[ip], L, ne, N, dN, d2N)
+            e = contact(px[ip], L, ne, N, dN, d2N, phic)
             q = pstate[ip, 0]
             qd = pstate[ip, 1]
             qdd = pstate[ip, 2]
@@ -360,7 +356,7 @@ def run_steps(k0, k1, co, L, ne,
             rj, rpj = road(xa, rx0, rdx, rr, rrp)
             eta = speed[j]
             if 0.0 <= xa <= L:
-                e = contact(xa, L, ne, N, dN, d2N)
+                e = contact(xa, L, ne, N, dN, d2N, phic)
                 Sqq, rq = _vehicle_on_bridge(N, dN, d2N, eta, vmv[j], vkv[j], vcv[j], vmw[j], grav,
                                              rj, eta * rpj, e, a, ve, de, qdd, veq, deq, co, S, res,
                                              True, zb)
@@ -382,13 +378,15 @@ def run_steps(k0, k1, co, L, ne,
             band_solve_padded(S, resp)
         else:
             band_solve_padded(LUbase, resp)
-        # record the bridge acceleration as (v1 - v0) / dt before a is overwritten (see
+        # the step's mean bridge acceleration (v1 - v0) / dt, before a is overwritten (see
         # the module notes on the alternating acceleration component)
         for ip in range(npt):
             b0 = 2 * pt_e[ip]
             sa = 0.0
             for i in range(4):
                 sa += pt_N[ip, i] * ((1.0 - gam) * a[b0 + i] + gam * res[b0 + i])
+            # centred at t_k: (v_{k+1} - v_{k-1}) / 2 dt; the row k+1 is completed next step
+            out_bacc[k, ip] = 0.5 * (out_bacc[k, ip] + sa)
             out_bacc[k + 1, ip] = sa
         # update bridge
         for i in range(n):
@@ -404,7 +402,7 @@ def run_steps(k0, k1, co, L, ne,
                 s += pz[ip, i] * a[b0 + i]
             _advance(pstate, ip, s / pS[ip], dt, gam, bet)
             # measured acceleration: the body's own equation of motion (Eq. 1) at t_{n+1}
-            e = contact(px[ip], L, ne, N, dN, d2N)
+            e = contact(px[ip], L, ne, N, dN, d2N, phic)
             b0 = 2 * e
             qw = 0.0
             qwd = 0.0

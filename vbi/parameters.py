@@ -23,6 +23,9 @@ import yaml
 from .errors import ParameterError
 
 ISO_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
+# hermite: the cubic Hermitian functions of Eq. (7); interdependent: those of the
+# Timoshenko element (consistent with its shear deformation)
+CONTACT_SHAPE_FUNCTIONS = ("hermite", "interdependent")
 
 
 class _Loader(yaml.SafeLoader):
@@ -129,6 +132,7 @@ class Bridge:
     n_elements: int
     damping_ratio: float
     damping_modes: tuple[int, int]
+    contact_shape_functions: str = "hermite"
 
     @property
     def shear_modulus_pa(self) -> float:
@@ -147,8 +151,12 @@ class Bridge:
     @classmethod
     def from_dict(cls, d, path="bridge"):
         keys = tuple(f.name for f in dataclasses.fields(cls))
-        d = _mapping(path, d, keys)
+        d = _mapping(path, d, keys[:-1], optional=keys[-1:])
         p = lambda k: _join(path, k)
+        csf = d.get("contact_shape_functions", "hermite")
+        if csf not in CONTACT_SHAPE_FUNCTIONS:
+            raise ParameterError(f"{p('contact_shape_functions')} = {csf!r}: must be one of "
+                                 f"{', '.join(CONTACT_SHAPE_FUNCTIONS)}")
         modes = d["damping_modes"]
         if not isinstance(modes, (list, tuple)) or len(modes) != 2:
             raise ParameterError(f"{p('damping_modes')} = {modes!r}: must be a pair of mode numbers [i, j]")
@@ -168,6 +176,7 @@ class Bridge:
             n_elements=_number(p("n_elements"), d["n_elements"], lo=2, hi=2000, integer=True),
             damping_ratio=_number(p("damping_ratio"), d["damping_ratio"], lo=0.0, hi=1.0, hi_open=True),
             damping_modes=(min(mi, mj), max(mi, mj)),
+            contact_shape_functions=csf,
         )
 
 

@@ -94,6 +94,7 @@ def build_model(params: Parameters, profile) -> Model:
     ne = br.n_elements
     L = br.length_m
     co = integration.coefficients(ig.alpha_m, ig.alpha_f, ig.dt_s)
+    phic = beam.contact_phi(br)
     M, K = beam.assemble(br)
     a0, a1 = beam.rayleigh_coefficients(br)
     fixed = beam.fixed_dofs(ne)
@@ -113,7 +114,7 @@ def build_model(params: Parameters, profile) -> Model:
     F = np.zeros(n)
     g = ig.gravity_m_s2
     for x, mv, kv, cv, mw in parked.T:
-        e = integration.contact(x, L, ne, Nv, dNv, d2Nv)
+        e = integration.contact(x, L, ne, Nv, dNv, d2Nv, phic)
         integration._vehicle_on_bridge(Nv, dNv, d2Nv, 0.0, mv, kv, cv, mw, 0.0, 0.0, 0.0, e,
                                        dummy, dummy, dummy, 0.0, 0.0, 0.0, co, Sbase, np.zeros(n), True, zb)
         F[2 * e:2 * e + 4] -= (mv + mw) * g * Nv
@@ -125,7 +126,7 @@ def build_model(params: Parameters, profile) -> Model:
     d0[free] = np.linalg.solve(K[np.ix_(free, free)], F[free])
     pstate0 = np.zeros((parked.shape[1], 3))
     for i, x in enumerate(parked[0]):
-        e = integration.contact(x, L, ne, Nv, dNv, d2Nv)
+        e = integration.contact(x, L, ne, Nv, dNv, d2Nv, phic)
         r, _ = integration.road(x, rx0, rdx, rr, rrp)
         pstate0[i, 0] = Nv @ d0[2 * e:2 * e + 4] + r
     return Model(co, MbT, KbT, a0, a1, Sbase, LU, partial, fixed.astype(np.int64), d0, parked, pstate0)
@@ -179,12 +180,13 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
     rx0, rdx, rr, rrp = _profile_arrays(profile)
     x0, x1 = road_extent(params)
 
+    phic = beam.contact_phi(br)
     pts = np.asarray(params.bridge_x_m, float)
     pt_e = np.empty(len(pts), np.int64)
     pt_N = np.empty((len(pts), 4))
     for i, x in enumerate(pts):
         pt_e[i], xi = beam.locate(x, L, ne)
-        pt_N[i] = beam.hermite(xi, br.element_length_m)[0]
+        pt_N[i] = beam.shape_functions(xi, br.element_length_m, phic)[0]
 
     nv = len(traffic)
     f64 = lambda a: np.ascontiguousarray(a, dtype=float)
@@ -200,18 +202,19 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
     a = np.zeros_like(d)
     pstate = model.pstate0.copy()
     npk = model.parked.shape[1]
-    vacc = np.zeros((ns, npk))
-    bdisp = np.zeros((ns, len(pts)))
-    bacc = np.zeros((ns, len(pts)))
+    # one row beyond the record: the bridge acceleration at t_k is centred on it
+    vacc = np.zeros((ns + 1, npk))
+    bdisp = np.zeros((ns + 1, len(pts)))
+    bacc = np.zeros((ns + 1, len(pts)))
     bdisp[0] = [pt_N[i] @ d[2 * pt_e[i]:2 * pt_e[i] + 4] for i in range(len(pts))]
 
     px, pmv, pkv, pcv, pmw = (np.ascontiguousarray(r) for r in model.parked)
-    bar = _progress(ns - 1, progress)
+    bar = _progress(ns, progress)
     k = 0
-    while k < ns - 1:
-        k1 = min(k + CHUNK_STEPS, ns - 1)
+    while k < ns:
+        k1 = min(k + CHUNK_STEPS, ns)
         integration.run_steps(
-            k, k1, model.co, L, ne, model.MbT, model.KbT, model.a0, model.a1, model.Sbase, model.LUbase,
+            k, k1, model.co, L, ne, phic, model.MbT, model.KbT, model.a0, model.a1, model.Sbase, model.LUbase,
             model.partial, model.fixed, px, pmv, pkv, pcv, pmw, pstate,
             entry, speed, vmv, vkv, vcv, vmw, vstate, x0, x1, active, counters,
             rx0, rdx, rr, rrp, params.integration.gravity_m_s2,
@@ -221,9 +224,9 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
         k = k1
     if bar is not None:
         bar.close()
-    return Record(fs=1.0 / params.integration.dt_s, vehicle_acc=vacc,
+    return Record(fs=1.0 / params.integration.dt_s, vehicle_acc=vacc[:ns],
                   sensor_x=np.asarray(params.instrumented.positions_m, float),
-                  bridge_acc=bacc, bridge_disp=bdisp, bridge_x=pts, seed=params.seed,
+                  bridge_acc=bacc[:ns], bridge_disp=bdisp[:ns], bridge_x=pts, seed=params.seed,
                   params=to_json(params, __version__), version=__version__)
 
 
