@@ -4,9 +4,17 @@
 # Paths are relative to the repository root.  The chapter simulates one record per
 # (class, seed) and adds every noise level to that same record, so noise_levels is a single
 # list-valued point rather than a grid axis.  Noise level = std(noise) / std(signal) per
-# channel (book/intro.md, "Assumptions").
+# channel (book/intro.md, "Assumptions").  Each point writes its long-format table
+# (vbi.identify.IdentificationTable.to_csv) to `results_csv`; the point with class A and
+# seed 2021 also asserts the comparison with the paper (the book's configuration).
 notebook: book/05_noise_sweep.ipynb
 base: parameters/paper.yaml          # injected as the notebook parameter `params_file`
+fixed:
+  noise_definition: std              # the book's reading of "p % noise"
+  compare_classes: []                # the chapter's side studies are off in a sweep:
+  sensitivity_definitions: []        #   each point identifies its own record only
+  extended_levels: []
+  n_noise_seeds: 0
 grid:
   roughness_class: [A, B, C]
   noise_levels: [[0.0, 0.1, 0.2, 0.3]]
