@@ -1,2 +1,10 @@
 # Table of contents (https://jupyterbook.org/en/stable/structure/toc.html).
 # Only files listed here are built (only_build_toc_files: true).
+format: jb-book
+root: intro
+chapters:
+  - file: 01_bridge_model
+  - file: 02_traffic
+  - file: 03_roughness
+  - file: 04_identification_ideal
+  - file: 05_noise_sweep
