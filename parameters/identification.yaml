@@ -20,8 +20,9 @@ detection:
   # Family-wise false-alarm probability of each test over the searched band (Bonferroni:
   # alpha / n_lines per line). A conventional 1 % level; with both tests required, the
   # probability that noise alone gives a detection is below this.
-  # Resulting thresholds for the paper's record (730,000 x 3 at 500 Hz, 0.06 Hz: K = 174
-  # segments, nu = 329.8, 4161 lines): s1 > 1.400 x floor, and coherence MAC > 0.961.
+  # Resulting thresholds for a 1460-s record (730,000 x 3 at 500 Hz, 0.06 Hz: K = 174
+  # segments, nu = 329.8, 4161 lines): s1 > 1.400 x floor, and coherence MAC > 0.961
+  # (seed 2021 gives 1413 s: K = 168, nu = 318.4, s1 > 1.408 x floor).
   # Measured on pure white noise (tests): <= ~1 false peak per 100 records.
   false_alarm_probability: 0.01
   # Local floor = median of s1 over +- max(rel * f, min_lines * df) around the candidate.
@@ -53,5 +54,6 @@ vehicle:                        # characterisation of the parked instrumented ve
 
 matching:                       # presentation only: detection never uses the reference modes
   n_reference_modes: 3          # bare-beam modes (vbi.beam) used as Mode I, II, III
-  relative_tolerance: 0.05      # a detected peak is "Mode n" if |f - f_n| <= 5 % f_n (the parked
-                                #   vehicles' mass and stiffness shift the bridge modes by ~1-2 %)
+  relative_tolerance: 0.05      # a detected peak is "Mode n" if |f - f_n| <= 5 % f_n (the integrator's
+                                #   period elongation lowers mode III by 1.3 % at dt = 2 ms; the
+                                #   parked wheels by 0.02 %: book, chapter 4)

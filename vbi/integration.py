@@ -65,6 +65,31 @@ def coefficients(alpha_m: float, alpha_f: float, dt: float) -> np.ndarray:
     ])
 
 
+def numerical_frequency(f_hz, dt_s: float, alpha_m: float = 0.5, alpha_f: float = 0.5) -> np.ndarray:
+    """Frequency (Hz) at which the scheme integrates an undamped mode of frequency ``f_hz``.
+
+    From the eigenvalues ``exp(+-i w_num dt)`` of the scheme's amplification matrix for
+    ``a + w^2 d = 0``.  For ``alpha_m = alpha_f`` (gamma = 1/2, beta = 1/4) this is the
+    trapezoidal rule's ``arctan(pi f dt) / (pi dt)``: periods lengthen by ~(2 pi f dt)^2 / 12.
+    """
+    co = coefficients(alpha_m, alpha_f, dt_s)
+    am, af, g, b = co[0], co[1], co[2], co[3]
+    out = []
+    for f in np.atleast_1d(np.asarray(f_hz, float)):
+        w2 = (2 * np.pi * f) ** 2
+        # rows: d1, v1, a1 in terms of (d0, v0, a0); a1 from the balance at the alpha-level
+        s = (1 - am) + (1 - af) * b * dt_s ** 2 * w2
+        a_row = -np.array([(w2), (1 - af) * dt_s * w2, am + (1 - af) * (0.5 - b) * dt_s ** 2 * w2]) / s
+        A = np.array([[1.0, dt_s, (0.5 - b) * dt_s ** 2], [0.0, 1.0, (1 - g) * dt_s], [0.0, 0.0, 0.0]])
+        A[0] += b * dt_s ** 2 * a_row
+        A[1] += g * dt_s * a_row
+        A[2] = a_row
+        lam = np.linalg.eigvals(A)
+        pair = lam[np.abs(lam.imag) > 1e-14]  # the physical pair; the third root is spurious
+        out.append(np.abs(np.angle(pair)).max() / (2 * np.pi * dt_s) if pair.size else 0.0)
+    return np.array(out)
+
+
 # ----------------------------------------------------------------------------- band algebra
 @njit(cache=True)
 def band_lu(B, k_start):
@@ -114,17 +139,6 @@ def band_solve_padded(B, xp):
         for c in range(1, P + 1):
             s -= B[i, P + c] * xp[P + i + c]
         xp[P + i] = s * B[i, P]
-
-
-@njit(cache=True)
-def band_matvec(B, x, out, scale):
-    """``out += scale * B @ x`` for band storage ``B``."""
-    n = B.shape[0]
-    for i in range(n):
-        s = 0.0
-        for j in range(max(0, i - P), min(n, i + P + 1)):
-            s += B[i, P + j - i] * x[j]
-        out[i] += scale * s
 
 
 # ----------------------------------------------------------------------------- contact
