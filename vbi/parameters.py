@@ -504,6 +504,17 @@ def _apply(data: Mapping, overrides: Mapping[str, Any]) -> dict:
     return out
 
 
+def as_generator(rng: Any):
+    """A ``numpy.random.Generator`` from a Generator (passed through) or an integer seed."""
+    import numpy as np
+    if rng is None or isinstance(rng, bool):
+        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed")
+    try:
+        return np.random.default_rng(rng)
+    except (TypeError, ValueError):
+        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed") from None
+
+
 def parse_assignment(text: str) -> tuple[str, Any]:
     """Parse a ``key=value`` command-line override; the value is read as YAML."""
     if "=" not in text:

@@ -29,7 +29,7 @@ import scipy.signal
 
 from .csvio import atomic_write, number, read_table
 from .errors import InputFileError, ParameterError
-from .parameters import RoughnessSettings
+from .parameters import RoughnessSettings, as_generator
 
 #: Header of ``profile.csv``.
 CSV_COLUMNS = ("x_m", "r_m")
@@ -97,22 +97,13 @@ def harmonics(settings: RoughnessSettings, rng: np.random.Generator | int
     ``theta_i`` (rad) uniform in [0, 2 pi), drawn as ``rng.uniform(0, 2 pi, Q)`` -- the
     only random numbers used, drawn whatever the class.
     """
-    rng = _as_generator(rng)
+    rng = as_generator(rng)
     q = settings.n_harmonics
     dn = (settings.n_max_cycles_m - settings.n_min_cycles_m) / q
     n = settings.n_min_cycles_m + (np.arange(q) + 0.5) * dn
     d = np.sqrt(2.0 * psd(n, class_level(settings), settings.n0_cycles_m) * dn)
     theta = rng.uniform(0.0, 2.0 * np.pi, q)
     return n, d, theta
-
-
-def _as_generator(rng: Any) -> np.random.Generator:
-    if rng is None or isinstance(rng, bool):
-        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed")
-    try:
-        return np.random.default_rng(rng)  # a Generator is passed through unchanged
-    except (TypeError, ValueError):
-        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed") from None
 
 
 def cosine_sum(x_m: np.ndarray, n_cycles_m: np.ndarray, d_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -274,7 +265,7 @@ def generate(settings: RoughnessSettings, x_start_m: float, x_end_m: float,
     """
     x = grid(x_start_m, x_end_m, settings.grid_step_m)
     if settings.iso_class == "none":
-        _as_generator(rng)
+        as_generator(rng)
         return Profile(x, np.zeros_like(x))
     n, d, theta = harmonics(settings, rng)
     return Profile(x, cosine_sum(x, n, d, theta))

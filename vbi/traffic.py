@@ -27,7 +27,7 @@ import numpy as np
 
 from .csvio import atomic_write, number, read_table
 from .errors import InputFileError, ParameterError
-from .parameters import TrafficSettings
+from .parameters import TrafficSettings, as_generator
 
 #: Traffic fields in order; the CSV calls ``vehicle_class`` simply ``class``.
 FIELDS = ("vehicle_class", "entry_time_s", "speed_m_s", "body_mass_kg", "stiffness_n_m",
@@ -209,15 +209,6 @@ def class_counts(settings: TrafficSettings) -> dict[str, int]:
     return {c.name: b for c, b in zip(settings.classes, base)}
 
 
-def _as_generator(rng: Any) -> np.random.Generator:
-    if rng is None or isinstance(rng, bool):
-        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed")
-    try:
-        return np.random.default_rng(rng)  # a Generator is passed through unchanged
-    except (TypeError, ValueError):
-        raise ParameterError(f"rng = {rng!r}: give a numpy.random.Generator or an integer seed") from None
-
-
 def generate(settings: TrafficSettings, rng: np.random.Generator | int) -> Traffic:
     """Draw random traffic as in Section 3.1 and Table 4.
 
@@ -250,7 +241,7 @@ def generate(settings: TrafficSettings, rng: np.random.Generator | int) -> Traff
 
     With ``n_vehicles = 0`` nothing is drawn and the table is empty.
     """
-    rng = _as_generator(rng)
+    rng = as_generator(rng)
     n = settings.n_vehicles
     if n == 0:
         return Traffic.empty()
