@@ -296,6 +296,18 @@ def run_steps(k0, k1, co, L, ne, phic,
     mS = np.empty(nveh if nveh > 0 else 1)
     mr = np.empty(nveh if nveh > 0 else 1)
     me = np.empty(nveh if nveh > 0 else 1, np.int64)
+    # the parked vehicles do not move: their contact and road data are fixed
+    pN = np.empty((npk, 4))
+    pdN = np.empty((npk, 4))
+    pd2N = np.empty((npk, 4))
+    prr = np.empty(npk)
+    for ip in range(npk):
+        pe[ip] = contact(px[ip], L, ne, N, dN, d2N, phic)
+        for i in range(4):
+            pN[ip, i] = N[i]
+            pdN[ip, i] = dN[i]
+            pd2N[ip, i] = d2N[i]
+        prr[ip] = road(px[ip], rx0, rdx, rr, rrp)[0]
     for k in range(k0, k1):
         tn = k * dt
         ta = tn + (1.0 - af) * dt
@@ -345,17 +357,14 @@ def run_steps(k0, k1, co, L, ne, phic,
                     S[i, c] = Sbase[i, c]
         # parked vehicles: constant matrix part is in Sbase, residual every step
         for ip in range(npk):
-            e = contact(px[ip], L, ne, N, dN, d2N, phic)
             q = pstate[ip, 0]
             qd = pstate[ip, 1]
             qdd = pstate[ip, 2]
-            rj, rpj = road(px[ip], rx0, rdx, rr, rrp)
-            Sqq, rq = _vehicle_on_bridge(N, dN, d2N, 0.0, pmv[ip], pkv[ip], pcv[ip], pmw[ip], grav,
-                                         rj, 0.0, e, a, ve, de, qdd, qd + cv_ * qdd,
+            Sqq, rq = _vehicle_on_bridge(pN[ip], pdN[ip], pd2N[ip], 0.0, pmv[ip], pkv[ip], pcv[ip], pmw[ip], grav,
+                                         prr[ip], 0.0, pe[ip], a, ve, de, qdd, qd + cv_ * qdd,
                                          q + cd0 * qd + cd1 * qdd, co, S, res, False, zb)
             pS[ip] = Sqq
             pr[ip] = rq
-            pe[ip] = e
             for i in range(4):
                 pz[ip, i] = zb[i]
         # moving vehicles
@@ -416,16 +425,13 @@ def run_steps(k0, k1, co, L, ne, phic,
                 s += pz[ip, i] * a[b0 + i]
             _advance(pstate, ip, s / pS[ip], dt, gam, bet)
             # measured acceleration: the body's own equation of motion (Eq. 1) at t_{n+1}
-            e = contact(px[ip], L, ne, N, dN, d2N, phic)
-            b0 = 2 * e
             qw = 0.0
             qwd = 0.0
             for i in range(4):
-                qw += N[i] * d[b0 + i]
-                qwd += N[i] * v[b0 + i]
-            rj, rpj = road(px[ip], rx0, rdx, rr, rrp)
+                qw += pN[ip, i] * d[b0 + i]
+                qwd += pN[ip, i] * v[b0 + i]
             out_vacc[k + 1, ip] = (pcv[ip] * (qwd - pstate[ip, 1])
-                                   + pkv[ip] * (qw + rj - pstate[ip, 0])) / pmv[ip]
+                                   + pkv[ip] * (qw + prr[ip] - pstate[ip, 0])) / pmv[ip]
         kept = 0
         for ii in range(counters[1]):
             j = active[ii]
