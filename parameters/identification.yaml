@@ -8,7 +8,9 @@
 noise:                          # measurement noise added to each channel (Section 3.2)
   levels: [0.0, 0.1, 0.2, 0.3]  # p: the paper's 0 %, 10 %, 20 %, 30 %
   definition: std               # ASSUMPTION (the paper does not define p): sigma_noise = p * std(clean channel).
-                                #   Alternatives: rms (p * sqrt(mean(x^2))), peak (p * max|x|).
+                                #   Alternatives: rms (p * sqrt(mean(x^2))), peak (p * max|x|), common (the
+                                #   same sigma in every channel, p * RMS over the channels of their std:
+                                #   the total noise power of std, spread equally over the channels).
 
 fdd:                            # Frequency Domain Decomposition (Section 3.1)
   resolution_hz: 0.06           # paper: 0.06 Hz; nperseg = round(fs / resolution_hz) (8333 at 500 Hz)
@@ -47,7 +49,13 @@ shape:
   # component (e.g. III as [-0.44, 1, -0.38]) in the rule, so its sign follows the outer sensors.
   sign_min_fraction: 0.25
 
-vehicle:                        # characterisation of the parked instrumented vehicle (Section 3.2)
+# Characterisation of the parked instrumented vehicle (Section 3.2), the "rest test": its own
+# record is analysed with the fdd settings above, but its peak and half-power band are read
+# from the spectrum directly (maximum, outermost -3 dB crossings, adjacent lines averaged
+# over at most a quarter of the band at fine resolutions), not with the detection rule,
+# whose floor window is sized for lightly damped bridge modes. Docstring of vbi/identify.py
+# ("Vehicle discrimination").
+vehicle:
   excitation: ground_acceleration  # white-noise ground acceleration under the wheel (rigid ground),
                                    #   the same base-excitation path as on the bridge; or body_force
   duration_s: null              # null: the bridge record's duration (same number of averages)

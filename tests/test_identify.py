@@ -109,7 +109,7 @@ def test_noise_is_reproducible_and_seeded_per_level(clean):
         assert not np.allclose(g, np.random.default_rng(ss).standard_normal(5))
 
 
-@pytest.mark.parametrize("definition", ["std", "rms", "peak"])
+@pytest.mark.parametrize("definition", ["std", "rms", "peak", "common"])
 def test_noise_level_definition(definition):
     rng = np.random.default_rng(3)
     n = 200_000
@@ -117,7 +117,8 @@ def test_noise_level_definition(definition):
                          rng.standard_normal(n) * 0.01])
     p = 0.3
     e = ident.add_noise(x, p, seed=11, definition=definition) - x
-    ref = {"std": x.std(axis=0), "rms": np.sqrt((x ** 2).mean(axis=0)), "peak": np.abs(x).max(axis=0)}[definition]
+    ref = {"std": x.std(axis=0), "rms": np.sqrt((x ** 2).mean(axis=0)), "peak": np.abs(x).max(axis=0),
+           "common": np.full(3, np.sqrt(np.mean(x.std(axis=0) ** 2)))}[definition]
     ratio = e.std(axis=0) / ref
     # sampling error of a standard deviation from n samples: 1/sqrt(2n)
     np.testing.assert_allclose(ratio, p, rtol=4 / math.sqrt(2 * n))
@@ -126,6 +127,36 @@ def test_noise_level_definition(definition):
     assert abs(np.corrcoef(e[:, 0], e[:, 2])[0, 1]) < 4 / math.sqrt(n)
     if definition == "std":   # the book's definition differs from rms when the mean is nonzero
         assert ref[0] < np.sqrt((x[:, 0] ** 2).mean()) * 0.9
+
+
+def test_common_noise_has_equal_sigma_and_the_total_power_of_std(tmp_path):
+    rng = np.random.default_rng(4)
+    n = 200_000
+    # channels of very different level, one with a nonzero mean (which common ignores, as std does)
+    x = np.column_stack([rng.standard_normal(n) * 3.0, rng.standard_normal(n) * 0.5 + 7.0,
+                         np.sin(np.arange(n) * 0.003) * 0.2])
+    p = 0.2
+    sig = ident.noise_sigma(x, p, "common")
+    assert sig.shape == (3,) and np.all(sig == sig[0])                  # one sigma for every channel
+    # p times the RMS over channels of the channel standard deviations ...
+    assert sig[0] == pytest.approx(p * math.sqrt(np.mean(x.std(axis=0) ** 2)), rel=1e-12)
+    # ... so the total noise power equals that of the per-channel std definition
+    assert np.sum(sig ** 2) == pytest.approx(np.sum(ident.noise_sigma(x, p, "std") ** 2), rel=1e-12)
+    e = ident.add_noise(x, p, seed=5, definition="common") - x
+    np.testing.assert_allclose(e.std(axis=0), sig, rtol=4 / math.sqrt(2 * n))   # level within sampling error
+    assert abs(np.corrcoef(e[:, 0], e[:, 1])[0, 1]) < 4 / math.sqrt(n)          # independent channels
+    # seeded: reproducible bit for bit, another seed differs; the stream is the level's, so
+    # common and std scale the same standard-normal draws
+    assert np.array_equal(ident.add_noise(x, p, seed=5, definition="common"), x + e)
+    assert not np.allclose(ident.add_noise(x, p, seed=6, definition="common") - x, e)
+    e_std = ident.add_noise(x, p, seed=5, definition="std") - x
+    np.testing.assert_allclose(e / sig, e_std / ident.noise_sigma(x, p, "std"), rtol=1e-9, atol=1e-9)
+    # selectable from the settings file
+    text = ident.default_settings_path().read_text().replace("definition: std", "definition: common")
+    (tmp_path / "s.yaml").write_text(text)
+    assert ident.load_settings(tmp_path / "s.yaml").noise_definition == "common"
+    with pytest.raises(ParameterError, match="must be one of std, rms, peak, common"):
+        ident.noise_sigma(x, p, "equal")
 
 
 # --------------------------------------------------------------------------- FDD
@@ -295,6 +326,71 @@ def test_vehicle_band_comes_from_the_parked_vehicle_model(settings):
     a = ident.parked_vehicle_response(v, FS, 10.0, seed=3)
     assert np.array_equal(a, ident.parked_vehicle_response(v, FS, 10.0, seed=3))
     assert not np.array_equal(a, ident.parked_vehicle_response(v, FS, 10.0, seed=4))
+
+
+def _exact_half_power(v):
+    """Peak and half-power band of the base-excitation transmissibility |T|^2 of the sprung mass."""
+    f = np.linspace(0.001, 3.0, 300_000)
+    w = 2 * np.pi * f
+    k, m, c = v.stiffness_n_m, v.body_mass_kg, v.damping_n_s_m
+    T2 = (k ** 2 + (c * w) ** 2) / ((k - m * w ** 2) ** 2 + (c * w) ** 2)
+    above = f[T2 >= T2.max() / 2]
+    return f[np.argmax(T2)], above[0], above[-1]
+
+
+@pytest.mark.parametrize("seed", [2021, 3])
+def test_vehicle_band_at_any_resolution(seed):
+    # the book's rest test (500 Hz, as long as the 1413-s record).  The broad (zeta ~ 0.27)
+    # vehicle peak used to fill the detection rule's floor window at fine resolutions: with
+    # seed 3 at 0.02 Hz "no peak passes".  The rest test now reads the band off the spectrum.
+    v = _vehicle()
+    fs = 500.0
+    fn = math.sqrt(v.stiffness_n_m / v.body_mass_kg) / (2 * math.pi)               # 0.581 Hz
+    f_pk, lo_x, hi_x = _exact_half_power(v)
+    base = ident.load_settings()
+    bands = {}
+    for res in (0.02, 0.06, 0.12):
+        vb = ident.characterise_vehicle(v, fs, 1413.0, seed=seed, settings=base.replace(resolution_hz=res))
+        lo, hi = vb.band_hz
+        assert lo < fn < hi and lo < f_pk < hi, (res, vb.band_hz)
+        assert lo <= vb.frequency_hz <= hi
+        # a sensible width: the exact half-power width, narrowed by the scatter of few averages
+        # at fine resolutions and widened by the window's leakage at coarse ones
+        assert 0.6 < (hi - lo) / (hi_x - lo_x) < 1.7, (res, vb.band_hz)
+        assert vb.prominence_ratio > 100                            # far above the high-frequency floor
+        bands[res] = vb
+    assert bands[0.02].averaged_lines > 1 and bands[0.06].averaged_lines == bands[0.12].averaged_lines == 1
+    # at the paper's 0.06 Hz nothing is averaged and the band is the former one: the half-power
+    # band of the raw spectrum around its maximum, walking out while s1 stays above half
+    vb = bands[0.06]
+    r = vb.identification.fdd
+    f, s = r.frequency_hz, r.s1
+    k = 1 + int(np.argmax(s[1:]))
+    i, j = k, k
+    while s[i - 1] > s[k] / 2:
+        i -= 1
+    while s[j + 1] > s[k] / 2:
+        j += 1
+    lo_old = f[i - 1] + (s[k] / 2 - s[i - 1]) / (s[i] - s[i - 1]) * (f[i] - f[i - 1])
+    hi_old = f[j] + (s[j] - s[k] / 2) / (s[j] - s[j + 1]) * (f[j + 1] - f[j])
+    assert vb.frequency_hz == f[k]
+    np.testing.assert_allclose(vb.band_hz, (lo_old, hi_old), rtol=1e-12)
+
+
+def test_vehicle_band_rejects_unusable_rest_tests():
+    v = _vehicle()
+    base = ident.load_settings()
+    # a record without a response peak (white noise) does not stand above its own floor
+    noise = np.random.default_rng(8).standard_normal(int(600 * FS))
+    with pytest.raises(ParameterError, match="high-frequency floor.*cannot characterise the vehicle"):
+        ident.vehicle_band(noise, FS, settings=base)
+    # too coarse a resolution does not resolve the peak from 0 Hz: the message names the fix
+    with pytest.raises(ParameterError, match=r"fdd.resolution_hz = 0.25: .*at most 0.1\d* Hz"):
+        ident.characterise_vehicle(v, FS, 600.0, seed=1, settings=base.replace(resolution_hz=0.25))
+    with pytest.raises(ParameterError, match="constant record"):
+        ident.vehicle_band(np.full(30_000, 3.7), FS, settings=base)
+    with pytest.raises(ParameterError, match="has 2 channels"):
+        ident.vehicle_band(np.zeros((30_000, 2)), FS, settings=base)
 
 
 def test_vehicle_mode_is_excluded(clean, settings):

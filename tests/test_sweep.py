@@ -33,9 +33,9 @@ with open(results_csv, "w", newline="") as f:
 """
 
 
-def _notebook(folder: Path, with_parameters: bool = True) -> Path:
+def _notebook(folder: Path, with_parameters: bool = True, params_cell: str = PARAMS_CELL) -> Path:
     nb = nbformat.v4.new_notebook()
-    pcell = nbformat.v4.new_code_cell(PARAMS_CELL)
+    pcell = nbformat.v4.new_code_cell(params_cell)
     if with_parameters:
         pcell.metadata["tags"] = ["parameters"]
     nb.cells = [pcell, nbformat.v4.new_code_cell(WORK_CELL)]
@@ -151,6 +151,26 @@ def test_bad_grid_raises_one_clear_error(tmp_path, text, message):
         sweep.main(_args(grid, "--out", str(tmp_path / "out")))
     assert message in str(exc.value) and str(grid) in str(exc.value)
     assert not (tmp_path / "out").exists(), "nothing is written for a bad grid"
+
+
+def test_parameter_hidden_by_an_equals_sign_in_its_comment(tmp_path):
+    # papermill skips parameters-cell lines with more than one "=": `speed` is then "not declared"
+    grid = _grid(tmp_path, "notebook: nb3/tiny.ipynb\ngrid:\n  speed: [10, 20]\n  a: [1]\n")
+    _notebook(tmp_path / "nb3", params_cell=PARAMS_CELL + "speed = 20.0  # m/s (paper: v = 20)\n")
+    with pytest.raises(InputFileError) as exc:
+        sweep.load_grid(grid)
+    msg = str(exc.value)
+    assert "speed not in the parameters cell of tiny.ipynb" in msg and str(grid) in msg
+    assert "Likely cause: papermill ignores parameters-cell lines with more than one '='" in msg
+    assert "line 7: 'speed = 20.0  # m/s (paper: v = 20)'" in msg and "trailing comment" in msg
+    # with the comment fixed the same grid validates
+    _notebook(tmp_path / "nb3", params_cell=PARAMS_CELL + "speed = 20.0  # m/s (paper: 20)\n")
+    assert [p.values["speed"] for p in sweep.load_grid(grid).points()] == [10, 20]
+    # a name that is simply absent gets no such hint
+    grid = _grid(tmp_path, "notebook: nb/tiny.ipynb\ngrid:\n  speed: [1]\n")
+    with pytest.raises(InputFileError) as exc:
+        sweep.load_grid(grid)
+    assert "papermill ignores" not in str(exc.value)
 
 
 def test_notebook_without_parameters_cell(tmp_path):

@@ -7,3 +7,5 @@ Infrastructures 2021, 6(3), 39.
 __version__ = "0.1.0"
 
 from .errors import VbiError, ParameterError, InputFileError  # noqa: E402,F401
+
+__all__ = ["__version__", "VbiError", "ParameterError", "InputFileError"]

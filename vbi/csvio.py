@@ -14,9 +14,12 @@ from typing import Any
 from .errors import InputFileError
 
 
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file renamed into place."""
+def atomic_write(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file renamed into place, so a reader
+    never sees half a file and a failed write leaves nothing behind."""
     path = Path(path)
+    if path.is_dir():
+        raise InputFileError(f"{path}: is a directory; give a file name")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -31,6 +34,7 @@ def atomic_write(path: Path, text: str) -> None:
         if isinstance(exc, OSError):
             raise InputFileError(f"{path}: cannot write ({exc.strerror})") from None
         raise
+    return path
 
 
 def number(path: Any, line: int, column: str, text: str) -> float:

@@ -10,10 +10,17 @@ Measurement noise (:func:`add_noise`)
     level as a percentage without defining it; the book uses the **std ratio**
     (``definition="std"``): ``sigma_j = p * std(x_j)``, the standard deviation of the
     added noise over that of the clean channel ``j``.  Options: ``"rms"``
-    (``p * sqrt(mean(x_j**2))``, differs from std only for a nonzero mean) and ``"peak"``
-    (``p * max|x_j|``).  The noise has its own stream, independent of the traffic and of
-    the roughness: ``numpy.random.SeedSequence([seed, NOISE_TAG, round(p * 1e6)])``, so the
-    noise at one level is the same whichever other levels are requested.
+    (``p * sqrt(mean(x_j**2))``, differs from std only for a nonzero mean), ``"peak"``
+    (``p * max|x_j|``) and ``"common"``: the same ``sigma = p * sqrt(mean_j std(x_j)**2)``
+    in every channel, ``p`` times the RMS over the ``m`` channels of their standard
+    deviations.  ``common`` adds the same total noise power as ``std``
+    (``sum_j sigma_j**2 = p**2 sum_j std(x_j)**2``) but spreads it equally over the
+    channels, as spatially white sensor noise of one instrument type would be; ``std``
+    gives the most-moving channel the most noise.  The noise has its own stream,
+    independent of the traffic and of the roughness:
+    ``numpy.random.SeedSequence([seed, NOISE_TAG, round(p * 1e6)])``, so the noise at one
+    level is the same whichever other levels are requested (and the same standard-normal
+    draws, scaled differently, whichever definition is used).
 
 FDD (:func:`psd_matrix`, :func:`fdd`)
     Output PSD matrix ``G(f) = E[X(f) X(f)^H]`` (one-sided density, units^2/Hz) by Welch
@@ -79,10 +86,39 @@ Vehicle discrimination (:func:`characterise_vehicle`, :func:`vehicle_band`)
     (the base-excitation path it has on the bridge) is computed exactly in discrete time
     (zero-order-hold discretisation of the 1-DOF state space, ``scipy.signal.cont2discrete``,
     run with ``lfilter``), seeded with ``SeedSequence([seed, VEHICLE_TAG])``, at the record's
-    ``fs`` and duration.  The same FDD and the same detection rule (single channel)
-    identify its peak; its half-power band (where ``s1`` is above half its peak value)
-    is the exclusion band.  :func:`vehicle_band` does the same for a measured record of
-    the parked vehicle.
+    ``fs`` and duration.  :func:`vehicle_band` analyses that record (or a measured record
+    of the parked vehicle) with the same FDD (single channel, same resolution and window).
+    The rest test is a controlled experiment with one response peak and no competing
+    modes, so its peak and band are read from the spectrum directly rather than with the
+    detection rule, whose local floor window (``+-max(rel * f, min_lines * df)``) is sized
+    for lightly damped bridge modes: the vehicle's peak (``zeta ~ 0.27``, about 0.34 Hz
+    wide) fills that window at fine resolutions, and then nothing passes.
+
+    (1) *averaging*: a resolution finer than the peak needs only adds scatter (fewer Welch
+        segments), so ``2h + 1`` adjacent lines are averaged: ``h`` grows from 0 as long as
+        ``(2h + 1) df <= REST_AVERAGING_FRACTION * W(h)``, the averaged lines spanning at
+        most a quarter of the half-power width ``W(h)`` of the spectrum averaged so.  This
+        makes the band nearly independent of the resolution; for the paper's vehicle
+        (``W ~ 0.34 Hz``) nothing is averaged unless ``df < W / 12 ~ 0.03 Hz``.
+    (2) *peak*: the maximum of the (averaged) ``s1`` over the lines above 0 Hz; it must lie
+        at least ``d`` lines (the coherence lag, 3 for Hann) above 0 Hz, else the
+        resolution does not resolve it from the segment mean / drift and ParameterError
+        names the resolution needed.
+    (3) *band*: the half-power band, from the lowest to the highest frequency at which
+        ``s1`` is above half its peak value (outermost -3 dB crossings, linearly
+        interpolated; 0 Hz if the band reaches the first line).  Every frequency at which
+        the parked vehicle responds within 3 dB of its maximum is excluded, and a noisy
+        dip inside the band does not cut it short.
+    (4) *sanity check*: the half-power level must stand clearly above the record's
+        high-frequency floor (the median of ``s1`` over the upper half of the lines):
+        ``s1_peak / 2 > r * floor``, ``r`` the prominence threshold of the detection rule
+        for the lines searched (the level a white-noise record's maximum exceeds with
+        probability ``alpha``), so that the band's edges are not set by noise.  Otherwise
+        ParameterError.
+
+    At the paper's 0.06 Hz this gives the same peak and band as the former
+    detection-rule procedure (0.540 Hz, [0.357, 0.700] Hz for the book's record);
+    ``VehicleBand.prominence_ratio`` is now ``s1_peak / floor`` of check (4).
 
 Results are plain dataclasses (:class:`Peak`, :class:`Identification`,
 :class:`VehicleBand`, :class:`ModeRow`, :class:`IdentificationTable`) with ``to_dict``,
@@ -99,7 +135,6 @@ import io
 import json
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -107,11 +142,13 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from .csvio import atomic_write
 from .errors import InputFileError, ParameterError
 
 NOISE_TAG = 0x4E4F4953    # "NOIS": noise streams never coincide with traffic/roughness streams
 VEHICLE_TAG = 0x56454849  # "VEHI": the parked-vehicle characterisation record
-NOISE_DEFINITIONS = ("std", "rms", "peak")
+NOISE_DEFINITIONS = ("std", "rms", "peak", "common")
+REST_AVERAGING_FRACTION = 0.25  # rest test: averaged lines span <= 1/4 of the half-power width
 EXCITATIONS = ("ground_acceleration", "body_force")
 STATUSES = ("detected", "vehicle", "merged", "not_prominent", "not_coherent")
 
@@ -207,7 +244,7 @@ class Settings:
     def from_dict(cls, d: Mapping, source: str = "") -> "Settings":
         w = source or "identification settings"
         d = _section(w, d, ("noise", "fdd", "detection", "shape", "vehicle", "matching"))
-        no = _section(f"noise", d["noise"], ("levels", "definition"))
+        no = _section("noise", d["noise"], ("levels", "definition"))
         fd = _section("fdd", d["fdd"], ("resolution_hz", "window", "overlap", "detrend"))
         de = _section("detection", d["detection"], ("false_alarm_probability", "floor_halfwidth_relative",
                                                     "floor_halfwidth_min_lines", "coherence_lag_lines", "band_hz"))
@@ -341,7 +378,12 @@ def noise_generator(seed: int, level: float) -> np.random.Generator:
 
 
 def noise_sigma(x: np.ndarray, level: float, definition: str = "std") -> np.ndarray:
-    """Per-channel standard deviation of the noise at level ``p`` (see module docstring)."""
+    """Per-channel standard deviation of the noise at level ``p`` (see module docstring).
+
+    ``definition``: ``"std"`` ``p * std(x_j)``; ``"rms"`` ``p * sqrt(mean(x_j**2))``;
+    ``"peak"`` ``p * max|x_j|``; ``"common"`` ``p * sqrt(mean_j std(x_j)**2)`` in every
+    channel.  Returns an array of one sigma per channel (units of ``x``).
+    """
     _choice("noise definition", definition, NOISE_DEFINITIONS)
     a = _as_channels(x)
     level = _num("noise level", level, lo=0.0)
@@ -349,8 +391,10 @@ def noise_sigma(x: np.ndarray, level: float, definition: str = "std") -> np.ndar
         ref = a.std(axis=0)
     elif definition == "rms":
         ref = np.sqrt(np.mean(a * a, axis=0))
-    else:
+    elif definition == "peak":
         ref = np.abs(a).max(axis=0)
+    else:  # common: one sigma for all channels, same total noise power as "std"
+        ref = np.full(a.shape[1], math.sqrt(float(np.mean(a.var(axis=0)))))
     return level * ref
 
 
@@ -368,8 +412,9 @@ def add_noise(x: Any, level: float, *, seed: int | None = None, rng: np.random.G
     seed : int
         Noise seed; the stream is :func:`noise_generator` ``(seed, level)``.  Give either
         ``seed`` or ``rng``.
-    definition : "std" | "rms" | "peak"
-        Meaning of ``p`` (module docstring).
+    definition : "std" | "rms" | "peak" | "common"
+        Meaning of ``p`` (module docstring; :func:`noise_sigma`).  ``"common"``: equal
+        ``sigma = p * sqrt(mean_j std(x_j)**2)`` in every channel.
 
     Returns a new array; ``level == 0`` returns a copy of ``x`` and draws nothing.
     """
@@ -651,7 +696,7 @@ class Identification:
     def to_json(self, path: str | os.PathLike | None = None, include_candidates: bool = False) -> str:
         text = json.dumps(_plain(self.to_dict(include_candidates)), indent=2)
         if path is not None:
-            _write_atomic(path, text + "\n")
+            atomic_write(path, text + "\n")
         return text
 
     def to_csv(self, path: str | os.PathLike | None = None, include_candidates: bool = False) -> str:
@@ -669,7 +714,7 @@ class Identification:
                          p.merged_into_hz] + list(p.shape))
         text = _csv_text(cols, rows)
         if path is not None:
-            _write_atomic(path, text)
+            atomic_write(path, text)
         return text
 
 
@@ -787,10 +832,10 @@ def identify(x: Any, fs_hz: float, sensor_x_m: Any = None, *, settings: Settings
 @dataclass(frozen=True)
 class VehicleBand:
     """The parked vehicle's identified mode and the exclusion band derived from it."""
-    frequency_hz: float
-    band_hz: tuple[float, float]           # half-power band of s1 around the peak
+    frequency_hz: float                    # maximum of the rest test's (line-averaged) s1
+    band_hz: tuple[float, float]           # half-power band: outermost crossings of s1_peak / 2
     damping_ratio: float                   # (f_hi - f_lo) / (2 f): half-power estimate
-    prominence_ratio: float
+    prominence_ratio: float                # s1_peak / high-frequency floor (sanity check)
     source: str                            # "simulated" | "measured"
     excitation: str | None = None
     duration_s: float | None = None
@@ -798,11 +843,12 @@ class VehicleBand:
     model_frequency_hz: float | None = None        # sqrt(k/m) / 2 pi of the sprung mass
     model_damping_ratio: float | None = None       # c / (2 sqrt(k m))
     identification: Identification | None = field(default=None, repr=False, compare=False)
+    averaged_lines: int = 1                # lines averaged before reading the band (1: none)
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in ("frequency_hz", "damping_ratio", "prominence_ratio", "source",
                                              "excitation", "duration_s", "seed", "model_frequency_hz",
-                                             "model_damping_ratio")}
+                                             "model_damping_ratio", "averaged_lines")}
         d["band_hz"] = list(self.band_hz)
         return d
 
@@ -840,36 +886,95 @@ def parked_vehicle_response(instrumented, fs_hz: float, duration_s: float, *, se
     return scipy.signal.lfilter(b[0], a, u)[warm:]
 
 
+def _line_average(s: np.ndarray, h: int) -> np.ndarray:
+    """``s`` averaged over ``2h + 1`` adjacent lines (fewer at the ends); line 0 (DC) is kept
+    out of the average, since it carries no information about the peak."""
+    out = np.array(s, dtype=float)
+    if h <= 0 or len(s) < 3:
+        return out
+    x = out[1:]
+    c = np.concatenate(([0.0], np.cumsum(x)))
+    i = np.arange(len(x))
+    a = np.maximum(0, i - h)
+    b = np.minimum(len(x), i + h + 1)
+    out[1:] = (c[b] - c[a]) / (b - a)
+    return out
+
+
 def _half_power_band(f: np.ndarray, s: np.ndarray, k: int) -> tuple[float, float]:
+    """Outermost crossings of ``s[k] / 2``: from the lowest to the highest line above it
+    (lines >= 1), linearly interpolated to the neighbouring line below it."""
     half = 0.5 * s[k]
-    i = k
-    while i > 0 and s[i - 1] > half:
-        i -= 1
-    lo = f[0] if i == 0 else f[i - 1] + (half - s[i - 1]) / (s[i] - s[i - 1]) * (f[i] - f[i - 1])
-    j = k
-    while j < len(s) - 1 and s[j + 1] > half:
-        j += 1
+    above = np.flatnonzero(s[1:] > half) + 1
+    i, j = int(above.min()), int(above.max())
+    lo = f[0] if i <= 1 else f[i - 1] + (half - s[i - 1]) / (s[i] - s[i - 1]) * (f[i] - f[i - 1])
     hi = f[-1] if j == len(s) - 1 else f[j] + (s[j] - half) / (s[j] - s[j + 1]) * (f[j + 1] - f[j])
     return float(lo), float(hi)
 
 
 def vehicle_band(y: Any, fs_hz: float, *, settings: Settings | None = None, source: str = "measured",
                  **info) -> VehicleBand:
-    """Identify the parked vehicle from its own record ``y`` (one channel) with the same FDD and
-    detection rule; the strongest detected peak is the vehicle mode, its half-power band the
-    exclusion band.  ParameterError if no peak passes."""
+    """Characterise the parked vehicle from its own record ``y`` (one channel, the rest test).
+
+    Same FDD as the bridge records (``settings.fdd``); the peak and the half-power band are
+    read from the spectrum directly (module docstring, "Vehicle discrimination": line
+    averaging over a quarter of the band, maximum, outermost -3 dB crossings, check against
+    the high-frequency floor), so any resolution that resolves the peak works.  The
+    returned ``identification`` is what the bridge detection rule makes of the same
+    spectrum (for plots and diagnostics; the band does not depend on it).
+
+    ParameterError if the record has more than one channel, if the peak lies within the
+    coherence lag of 0 Hz (resolution too coarse, or drift), or if its half-power level does
+    not stand clearly above the high-frequency floor (record too short or too noisy).
+    """
     st = settings or load_settings()
     a = _as_channels(y, "vehicle record")
     if a.shape[1] != 1:
         raise ParameterError(f"vehicle record: has {a.shape[1]} channels; give the one channel of the parked vehicle")
-    ident = identify(a, fs_hz, settings=st)
-    if not ident.peaks:
-        raise ParameterError("vehicle record: no peak passes the detection rule; the parked-vehicle test "
-                             "cannot characterise the vehicle (record too short or too noisy)")
-    p = max(ident.peaks, key=lambda q: q.singular_value)
-    lo, hi = _half_power_band(ident.fdd.frequency_hz, ident.fdd.s1, p.line)
-    return VehicleBand(frequency_hz=p.frequency_hz, band_hz=(lo, hi), damping_ratio=(hi - lo) / (2 * p.frequency_hz),
-                       prominence_ratio=p.prominence_ratio, source=source, identification=ident, **info)
+    if np.ptp(a) == 0:
+        raise ParameterError(f"vehicle record: all {a.shape[0]} samples equal {a[0, 0]:g} (a constant record); "
+                             f"the parked-vehicle test needs the vehicle's response")
+    res = fdd(a, fs_hz, resolution_hz=st.resolution_hz, window=st.window, overlap=st.overlap, detrend=st.detrend)
+    f, s1 = res.frequency_hz, res.s1
+    df = res.resolution_hz
+    nf = len(f)
+    lag = st.coherence_lag_lines or coherence_lag(_window(res.window, res.nperseg))
+
+    def averaged(h):
+        s = _line_average(s1, h)
+        k = 1 + int(np.argmax(s[1:]))
+        if not s[k] > 0:
+            raise ParameterError("vehicle record: its spectrum is zero above 0 Hz; "
+                                 "the parked-vehicle test needs the vehicle's response")
+        return (s, k) + _half_power_band(f, s, k)
+
+    # the largest h reached from 0 for which the 2h + 1 averaged lines span at most
+    # REST_AVERAGING_FRACTION of the half-power width of the spectrum averaged so
+    h, (s, k, lo, hi) = 0, averaged(0)
+    while 2 * h + 3 <= nf // 4:
+        nxt = averaged(h + 1)
+        if (2 * h + 3) * df > REST_AVERAGING_FRACTION * (nxt[3] - nxt[2]):
+            break
+        h, (s, k, lo, hi) = h + 1, nxt
+    floor = float(np.median(s1[max(1, nf // 2):]))
+    r, _ = detection_thresholds(res.dof, nf - 1, 1, st.false_alarm_probability)
+    ratio = float(s[k] / floor) if floor > 0 else math.inf
+    if not ratio > 2.0 * r:
+        raise ParameterError(
+            f"vehicle record: its spectrum's maximum ({f[k]:.3g} Hz) is only {ratio:.3g} times the high-frequency "
+            f"floor (median of the upper half of the spectrum); its half-power level must exceed {r:.3g} x floor "
+            f"(the level noise alone reaches with probability {st.false_alarm_probability:g}), i.e. a ratio "
+            f"> {2.0 * r:.3g}: the parked-vehicle test cannot characterise the vehicle (record too short or too noisy)")
+    if k < lag:
+        raise ParameterError(
+            f"fdd.resolution_hz = {st.resolution_hz:g}: the parked vehicle's spectrum peaks at line {k} "
+            f"({f[k]:.3g} Hz), within {lag} lines of 0 Hz, where the segment mean and drift leak in; the "
+            f"vehicle's mode is not resolved: use a resolution of at most {f[k] / lag:.3g} Hz "
+            f"(or remove low-frequency drift from the vehicle record)")
+    diag = detect(res, settings=dataclasses.replace(st, band_hz=(None, None)))
+    return VehicleBand(frequency_hz=float(f[k]), band_hz=(lo, hi), damping_ratio=(hi - lo) / (2 * float(f[k])),
+                       prominence_ratio=ratio, source=source, identification=diag, averaged_lines=2 * h + 1,
+                       **info)
 
 
 def characterise_vehicle(instrumented, fs_hz: float, duration_s: float, *, seed: int,
@@ -1068,7 +1173,7 @@ class IdentificationTable:
 
     def to_csv(self, path: str | os.PathLike) -> Path:
         """Write the long-format table atomically."""
-        return _write_atomic(path, self.csv_text())
+        return atomic_write(path, self.csv_text())
 
     def to_dict(self) -> dict:
         return {"source": self.source, "sensor_x_m": list(self.sensor_x_m), "noise_levels": list(self.noise_levels),
@@ -1084,7 +1189,7 @@ class IdentificationTable:
     def to_json(self, path: str | os.PathLike | None = None) -> str:
         text = json.dumps(_plain(self.to_dict()), indent=2)
         if path is not None:
-            _write_atomic(path, text + "\n")
+            atomic_write(path, text + "\n")
         return text
 
 
@@ -1460,22 +1565,6 @@ def _csv_text(cols: list[str], rows: list[list]) -> str:
     for r in rows:
         wr.writerow(["" if v is None else (repr(float(v)) if isinstance(v, (float, np.floating)) else v) for v in r])
     return buf.getvalue()
-
-
-def _write_atomic(path: str | os.PathLike, text: str) -> Path:
-    path = Path(path)
-    if path.exists() and path.is_dir():
-        raise ParameterError(f"{path}: is a directory; give a file name")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def read_table_csv(path: str | os.PathLike) -> list[dict]:

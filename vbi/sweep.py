@@ -34,7 +34,9 @@ point papermill injects the point's values, ``params_file`` (absolute path) and
 ``results_csv`` (absolute path of a CSV the notebook must write: its results table for
 this point, one header row).  The notebook runs with its own folder as working directory.
 A grid that names a parameter the notebook does not declare is rejected before anything
-runs, as are an empty grid and non-list values.
+runs, as are an empty grid and non-list values.  papermill ignores (with only a log
+warning) every parameters-cell line holding more than one ``=``, e.g. one whose trailing
+comment contains ``=``; the error then names such lines as the likely cause.
 
 Output (DIR)
 ------------
@@ -66,7 +68,6 @@ import multiprocessing
 import os
 import re
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -74,6 +75,7 @@ from typing import Any, Mapping
 
 import yaml
 
+from .csvio import atomic_write
 from .errors import InputFileError, ParameterError
 from .parameters import yaml_load
 
@@ -224,7 +226,7 @@ def load_grid(path: str | os.PathLike) -> Grid:
     if missing:
         raise InputFileError(
             f"{where}: {', '.join(missing)} not in the parameters cell of {notebook.name}; "
-            f"it declares: {', '.join(declared) or 'nothing'}")
+            f"it declares: {', '.join(declared) or 'nothing'}" + _skipped_lines_hint(notebook, missing))
     return Grid(path=path.resolve(), notebook=notebook, base=base, fixed=fixed, grid=grid,
                 results=results, out=out, timeout_s=None if timeout is None else float(timeout))
 
@@ -241,6 +243,36 @@ def notebook_parameters(notebook: Path) -> list[str]:
     if not any("parameters" in c.get("metadata", {}).get("tags", []) for c in nb.cells):
         raise InputFileError(f"{notebook}: has no cell tagged 'parameters' for papermill")
     return list(papermill.inspect_notebook(str(notebook)))
+
+
+def _skipped_lines_hint(notebook: Path, missing: list[str]) -> str:
+    """Why papermill may not see a parameter: it skips every parameters-cell line holding
+    more than one ``=`` (e.g. ``speed = 20  # m/s, default v = 20``: the ``=`` in the
+    trailing comment), with only a log warning.  Returns a sentence naming such lines
+    (those assigning a missing name first), or "" if there are none."""
+    import nbformat
+
+    try:
+        nb = nbformat.read(str(notebook), as_version=4)
+    except Exception:
+        return ""
+    cell = next((c for c in nb.cells if "parameters" in c.get("metadata", {}).get("tags", [])), None)
+    if cell is None:
+        return ""
+    skipped = []
+    for i, line in enumerate(cell.source.splitlines(), start=1):
+        if line.strip().startswith("#") or line.count("=") <= 1:
+            continue
+        m = re.match(r"\s*([A-Za-z_]\w*)\s*(?::[^=]*)?=", line)
+        skipped.append((m is not None and m.group(1) in missing, i, line.strip()))
+    if not skipped:
+        return ""
+    skipped.sort(key=lambda s: not s[0])
+    shown = "; ".join(f"line {i}: {text!r}" for _, i, text in skipped[:3])
+    more = f" and {len(skipped) - 3} more" if len(skipped) > 3 else ""
+    lead = "likely cause" if skipped[0][0] else "note"
+    return (f". {lead.capitalize()}: papermill ignores parameters-cell lines with more than one '=' "
+            f"({shown}{more}); keep one '=' per line, e.g. remove '=' from the trailing comment")
 
 
 # --------------------------------------------------------------------------- running
@@ -342,17 +374,6 @@ def _cell(value: Any) -> Any:
     return json.dumps(value) if isinstance(value, (list, tuple, dict)) else value
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _collect(result: SweepResult) -> None:
     """Write results.csv (successful points) and sweep.json (all points)."""
     grid = result.grid
@@ -379,7 +400,7 @@ def _collect(result: SweepResult) -> None:
     w.writerow(header)
     for point, row in rows:
         w.writerow([point.id, *(_cell(point.values[n]) for n in names), *(row.get(c, "") for c in extra_cols)])
-    _atomic_write(result.out / grid.results, buf.getvalue())
+    atomic_write(result.out / grid.results, buf.getvalue())
     summary = {
         "grid_file": str(grid.path),
         "notebook": str(grid.notebook),
@@ -390,7 +411,7 @@ def _collect(result: SweepResult) -> None:
                     "seconds": None if r.seconds != r.seconds else round(r.seconds, 3),
                     "error": r.error, "notebook": r.notebook} for r in result.results],
     }
-    _atomic_write(result.out / "sweep.json", json.dumps(summary, indent=1, default=str) + "\n")
+    atomic_write(result.out / "sweep.json", json.dumps(summary, indent=1, default=str) + "\n")
 
 
 # --------------------------------------------------------------------------- CLI
