@@ -57,6 +57,7 @@ latex:
 
 sphinx:
   config:
+    mathjax_path: mathjax/tex-svg-full.js   # bundled in _static: equations render offline
     bibtex_reference_style: author_year
     html_show_copyright: false
     nb_merge_streams: true
