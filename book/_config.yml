@@ -58,6 +58,7 @@ latex:
 sphinx:
   config:
     mathjax_path: mathjax/tex-svg-full.js   # bundled in _static: equations render offline
+    nb_render_markdown_format: myst         # Markdown outputs (the chapters' tables) need GFM tables
     bibtex_reference_style: author_year
     html_show_copyright: false
     nb_merge_streams: true
