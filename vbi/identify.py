@@ -316,18 +316,9 @@ class Settings:
 
 def load_settings(path: str | os.PathLike | None = None) -> Settings:
     """Read ``parameters/identification.yaml`` (or ``path``) into validated :class:`Settings`."""
-    import yaml
-    from .parameters import yaml_load
+    from .parameters import read_yaml
     p = Path(path) if path is not None else default_settings_path()
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise ParameterError(f"{p}: cannot read identification settings ({exc.strerror})") from None
-    try:
-        data = yaml_load(text)
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    return Settings.from_dict(data, source=str(p))
+    return Settings.from_dict(read_yaml(p, "identification settings"), source=str(p))
 
 
 # ============================================================================ input checks
@@ -1293,15 +1284,9 @@ def identify_record(record, *, noise_levels: Sequence[float] | None = None, seed
 # ============================================================================ paper comparison
 def load_paper_results(path: str | os.PathLike | None = None) -> dict:
     """``parameters/paper_results.yaml`` (Tables 2, 6, 7 of the paper) as plain data."""
-    import yaml
-    from .parameters import yaml_load
+    from .parameters import read_yaml
     p = Path(path) if path is not None else default_paper_results_path()
-    try:
-        data = yaml_load(p.read_text())
-    except OSError as exc:
-        raise ParameterError(f"{p}: cannot read paper results ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    data = read_yaml(p, "paper results")
     for key in ("table2", "table6", "table7"):
         if not isinstance(data, Mapping) or key not in data:
             raise ParameterError(f"{p}: missing section {key}")

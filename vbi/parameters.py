@@ -457,20 +457,21 @@ class Parameters:
 
 
 # --------------------------------------------------------------------------- I/O
-def _read_yaml(path: Path) -> Any:
+def read_yaml(path: str | Path, what: str = "parameter file", error: type[Exception] = ParameterError) -> Any:
+    """Parse a YAML file; an unreadable file or bad YAML raises ``error`` naming ``what``."""
     try:
         text = Path(path).read_text()
     except OSError as exc:
-        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror})") from None
+        raise error(f"{path}: cannot read {what} ({exc.strerror})") from None
     try:
         return yaml_load(text)
     except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        raise error(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
 
 
 def load(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Parameters:
     """Load and validate a parameter file, applying ``{"a.b.c": value}`` overrides."""
-    data = _read_yaml(Path(path))
+    data = read_yaml(path)
     if not isinstance(data, Mapping):
         raise ParameterError(f"{path}: must hold a mapping of parameter sections")
     if overrides:

@@ -73,11 +73,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
 
 from .csvio import atomic_write
 from .errors import InputFileError, ParameterError
-from .parameters import yaml_load
+from .parameters import read_yaml
 
 _KEYS = ("notebook", "base", "fixed", "grid", "results", "out", "timeout_s")
 _RESERVED = ("results_csv", "params_file")
@@ -156,12 +155,7 @@ def load_grid(path: str | os.PathLike) -> Grid:
     """Read and validate GRID.yaml, including the notebook's declared parameters."""
     path = Path(path)
     where = str(path)
-    try:
-        data = yaml_load(path.read_text())
-    except OSError as exc:
-        raise InputFileError(f"{where}: cannot read grid file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise InputFileError(f"{where}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    data = read_yaml(path, "grid file", InputFileError)
     if not isinstance(data, Mapping):
         raise InputFileError(f"{where}: must be a mapping with keys notebook, grid (and optionally "
                              f"{', '.join(k for k in _KEYS if k not in ('notebook', 'grid'))})")
