@@ -29,8 +29,8 @@ def test_modes_json(capsys):
     assert data["sensor_x_m"] == [7.5, 15.0, 22.5]
     s1, s2, s3 = (np.array(s) for s in data["shapes"])
     assert np.allclose(s1, [np.sqrt(0.5), 1, np.sqrt(0.5)], atol=2e-3)
-    assert np.allclose(np.abs(s2), [1, 0, 1], atol=2e-3) and s2[0] * s2[2] < 0
-    assert np.allclose(np.abs(s3), [np.sqrt(0.5), 1, np.sqrt(0.5)], atol=2e-3)
+    assert np.allclose(s2, [-1, 0, 1], atol=2e-3)                          # Table 7 signs
+    assert np.allclose(s3, [np.sqrt(0.5), -1, np.sqrt(0.5)], atol=2e-3)
 
 
 def test_modes_table(capsys):

@@ -37,8 +37,8 @@ def _cmd_modes(args) -> int:
     f, phi = beam.modes(params.bridge, n)
     x = np.asarray(params.instrumented.positions_m or params.bridge_x_m, float)
     H = beam.interpolation_matrix(params.bridge, x)
-    shapes = H @ phi
-    shapes = shapes / np.abs(shapes).max(axis=0, keepdims=True)
+    from .identify import normalise_shape
+    shapes = normalise_shape((H @ phi).T, x).T  # unit maximum, signs as in the paper's Table 7
     closed = [beam.timoshenko_frequency(params.bridge, k + 1) for k in range(len(f))]
     if args.json:
         json.dump({"frequencies_hz": [float(v) for v in f],
@@ -48,7 +48,7 @@ def _cmd_modes(args) -> int:
                   sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
-    print(f"# bare beam, {params.bridge.n_elements} Timoshenko elements; shapes normalised to unit maximum")
+    print(f"# bare beam, {params.bridge.n_elements} Timoshenko elements; shapes at unit maximum, signs as Table 7")
     head = "mode  f_FE (Hz)  f_closed (Hz)  " + "  ".join(f"x={v:6.2f} m" for v in x)
     print(head)
     for j in range(len(f)):
