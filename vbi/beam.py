@@ -23,7 +23,6 @@ import math
 
 import numpy as np
 import scipy.linalg
-from numba import njit
 
 from .parameters import Bridge
 
@@ -90,31 +89,11 @@ def contact_phi(bridge: Bridge) -> float:
     return element_phi(bridge) if bridge.contact_shape_functions == "interdependent" else 0.0
 
 
-@njit(cache=True)
-def shape_into(xi, l, phi, N, dN, d2N):
-    """Deflection shape functions of an element, N, dN/dx, d2N/dx2 at ``xi = (x - x_e)/l``,
-    written into ``N, dN, d2N``.  ``phi = 0``: the cubic Hermitian functions of Eq. (7);
-    ``phi > 0``: those of the interdependent Timoshenko element (Friedman & Kosmatka 1993),
-    which reduce to Eq. (7) as phi -> 0."""
-    x2 = xi * xi
-    x3 = x2 * xi
-    c = 1.0 / (1.0 + phi)
-    N[0] = c * (1.0 - 3.0 * x2 + 2.0 * x3 + phi * (1.0 - xi))
-    N[1] = c * l * (xi - 2.0 * x2 + x3 + 0.5 * phi * (xi - x2))
-    N[2] = c * (3.0 * x2 - 2.0 * x3 + phi * xi)
-    N[3] = c * l * (x3 - x2 + 0.5 * phi * (x2 - xi))
-    dN[0] = c * (-6.0 * xi + 6.0 * x2 - phi) / l
-    dN[1] = c * (1.0 - 4.0 * xi + 3.0 * x2 + 0.5 * phi * (1.0 - 2.0 * xi))
-    dN[2] = c * (6.0 * xi - 6.0 * x2 + phi) / l
-    dN[3] = c * (3.0 * x2 - 2.0 * xi + 0.5 * phi * (2.0 * xi - 1.0))
-    d2N[0] = c * (-6.0 + 12.0 * xi) / (l * l)
-    d2N[1] = c * (-4.0 + 6.0 * xi - phi) / l
-    d2N[2] = c * (6.0 - 12.0 * xi) / (l * l)
-    d2N[3] = c * (6.0 * xi - 2.0 + phi) / l
-
-
 def shape_functions(xi: float, l: float, phi: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """N, N', N'' (see :func:`shape_into`) as new arrays."""
+    """Deflection shape functions N, N', N'' at ``xi = (x - x_e) / l``: the cubic Hermitian
+    functions of Eq. (7) for ``phi = 0``, those of the interdependent Timoshenko element
+    otherwise (computed by the kernel's own :func:`vbi.integration.shape_into`)."""
+    from .integration import shape_into  # one implementation for the kernel and for Python
     N, dN, d2N = np.empty(4), np.empty(4), np.empty(4)
     shape_into(float(xi), float(l), float(phi), N, dN, d2N)
     return N, dN, d2N

@@ -40,8 +40,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .beam import shape_into
-
 P = 3          # half-bandwidth
 W = 2 * P + 1  # band width
 
@@ -142,6 +140,31 @@ def band_solve_padded(B, xp):
 
 
 # ----------------------------------------------------------------------------- contact
+# (shape_into lives here, not in vbi.beam: numba's on-disk cache is checked per source file,
+# so a function inlined into the kernel must sit in the kernel's file)
+@njit(cache=True)
+def shape_into(xi, l, phi, N, dN, d2N):
+    """Deflection shape functions of an element, N, dN/dx, d2N/dx2 at ``xi = (x - x_e)/l``,
+    written into ``N, dN, d2N``.  ``phi = 0``: the cubic Hermitian functions of Eq. (7);
+    ``phi > 0``: those of the interdependent Timoshenko element (Friedman & Kosmatka 1993),
+    which reduce to Eq. (7) as phi -> 0."""
+    x2 = xi * xi
+    x3 = x2 * xi
+    c = 1.0 / (1.0 + phi)
+    N[0] = c * (1.0 - 3.0 * x2 + 2.0 * x3 + phi * (1.0 - xi))
+    N[1] = c * l * (xi - 2.0 * x2 + x3 + 0.5 * phi * (xi - x2))
+    N[2] = c * (3.0 * x2 - 2.0 * x3 + phi * xi)
+    N[3] = c * l * (x3 - x2 + 0.5 * phi * (x2 - xi))
+    dN[0] = c * (-6.0 * xi + 6.0 * x2 - phi) / l
+    dN[1] = c * (1.0 - 4.0 * xi + 3.0 * x2 + 0.5 * phi * (1.0 - 2.0 * xi))
+    dN[2] = c * (6.0 * xi - 6.0 * x2 + phi) / l
+    dN[3] = c * (3.0 * x2 - 2.0 * xi + 0.5 * phi * (2.0 * xi - 1.0))
+    d2N[0] = c * (-6.0 + 12.0 * xi) / (l * l)
+    d2N[1] = c * (-4.0 + 6.0 * xi - phi) / l
+    d2N[2] = c * (6.0 - 12.0 * xi) / (l * l)
+    d2N[3] = c * (6.0 * xi - 2.0 + phi) / l
+
+
 @njit(cache=True)
 def contact(x, L, ne, Nv, dNv, d2Nv, phi):
     """Element of the contact point ``x`` and its shape functions N, N', N'', written into
