@@ -142,6 +142,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from . import vehicles
 from .csvio import atomic_write
 from .errors import InputFileError, ParameterError
 
@@ -977,8 +978,8 @@ def characterise_vehicle(instrumented, fs_hz: float, duration_s: float, *, seed:
     m, k, c = instrumented.body_mass_kg, instrumented.stiffness_n_m, instrumented.damping_n_s_m
     return vehicle_band(y, fs_hz, settings=st, source="simulated", excitation=st.vehicle_excitation,
                         duration_s=float(duration_s), seed=int(seed),
-                        model_frequency_hz=math.sqrt(k / m) / (2 * math.pi),
-                        model_damping_ratio=c / (2 * math.sqrt(k * m)))
+                        model_frequency_hz=vehicles.bounce_frequency_hz(m, k),
+                        model_damping_ratio=vehicles.damping_ratio(m, k, c))
 
 
 # ============================================================================ reference modes
