@@ -107,22 +107,6 @@ def band_lu(B, k_start):
 
 
 @njit(cache=True)
-def band_solve(B, x):
-    """Solve in place with the LU factors in ``B``."""
-    n = B.shape[0]
-    for i in range(n):
-        s = x[i]
-        for k in range(max(0, i - P), i):
-            s -= B[i, P + k - i] * x[k]
-        x[i] = s
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for j in range(i + 1, min(i + P + 1, n)):
-            s -= B[i, P + j - i] * x[j]
-        x[i] = s * B[i, P]
-
-
-@njit(cache=True)
 def band_solve_padded(B, xp):
     """Solve in place; ``xp`` holds the right-hand side at ``xp[P:P+n]`` with ``P`` zeros
     on each side, so the inner loops have a fixed length (the compiler unrolls them)."""
@@ -137,6 +121,14 @@ def band_solve_padded(B, xp):
         for c in range(1, P + 1):
             s -= B[i, P + c] * xp[P + i + c]
         xp[P + i] = s * B[i, P]
+
+
+def band_solve(B, x):
+    """Solve in place with the LU factors in ``B`` (unpadded convenience wrapper)."""
+    xp = np.zeros(x.shape[0] + 2 * P)
+    xp[P:P + x.shape[0]] = x
+    band_solve_padded(B, xp)
+    x[:] = xp[P:P + x.shape[0]]
 
 
 # ----------------------------------------------------------------------------- contact

@@ -78,6 +78,8 @@ class Model:
     d0: np.ndarray
     parked: np.ndarray     # rows x, mv, kv, cv, mw
     pstate0: np.ndarray
+    phic: float            # phi of the contact shape functions (0: Eq. 7)
+    road: tuple            # profile grid: x0, dx, r, r'
 
 
 def _parked_arrays(params: Parameters) -> np.ndarray:
@@ -129,7 +131,8 @@ def build_model(params: Parameters, profile) -> Model:
         e = integration.contact(x, L, ne, Nv, dNv, d2Nv, phic)
         r, _ = integration.road(x, rx0, rdx, rr, rrp)
         pstate0[i, 0] = Nv @ d0[2 * e:2 * e + 4] + r
-    return Model(co, MbT, KbT, a0, a1, Sbase, LU, partial, fixed.astype(np.int64), d0, parked, pstate0)
+    return Model(co, MbT, KbT, a0, a1, Sbase, LU, partial, fixed.astype(np.int64), d0, parked, pstate0,
+                 phic, (rx0, rdx, rr, rrp))
 
 
 def _profile_arrays(profile):
@@ -177,10 +180,10 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
     model = build_model(params, profile)
     br = params.bridge
     L, ne = br.length_m, br.n_elements
-    rx0, rdx, rr, rrp = _profile_arrays(profile)
+    rx0, rdx, rr, rrp = model.road
+    phic = model.phic
     x0, x1 = road_extent(params)
 
-    phic = beam.contact_phi(br)
     pts = np.asarray(params.bridge_x_m, float)
     pt_e = np.empty(len(pts), np.int64)
     pt_N = np.empty((len(pts), 4))
