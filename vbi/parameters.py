@@ -150,8 +150,9 @@ class Bridge:
 
     @classmethod
     def from_dict(cls, d, path="bridge"):
-        keys = tuple(f.name for f in dataclasses.fields(cls))
-        d = _mapping(path, d, keys[:-1], optional=keys[-1:])
+        optional = ("contact_shape_functions",)  # older files predate it: default Eq. (7)
+        keys = tuple(f.name for f in dataclasses.fields(cls) if f.name not in optional)
+        d = _mapping(path, d, keys, optional=optional)
         p = lambda k: _join(path, k)
         csf = d.get("contact_shape_functions", "hermite")
         if csf not in CONTACT_SHAPE_FUNCTIONS:
