@@ -1,3 +1,4 @@
+"""``python -m vbi``: the command-line interface (:mod:`vbi.cli`)."""
 import sys
 
 from .cli import main

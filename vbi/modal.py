@@ -142,11 +142,13 @@ class CoupledModes:
 
     @property
     def numerical_frequency_hz(self) -> np.ndarray | None:
+        """Frequencies of the trapezoidal-rule poles, Hz (None without a time step)."""
         s = self.numerical_eigenvalue
         return None if s is None else np.abs(s) / (2 * math.pi)
 
     @property
     def numerical_damping_ratio(self) -> np.ndarray | None:
+        """Damping ratios of the trapezoidal-rule poles (fractions; None without a time step)."""
         s = self.numerical_eigenvalue
         return None if s is None else -s.real / np.abs(s)
 
@@ -176,6 +178,7 @@ class CoupledModes:
         return out
 
     def to_dict(self) -> dict:
+        """Plain data: sensor positions (m), time step (s) and one dict per mode (:meth:`rows`)."""
         return {"sensor_x_m": list(self.sensor_x_m), "dt_s": self.dt_s, "n_overdamped": self.n_overdamped,
                 "modes": self.rows()}
 

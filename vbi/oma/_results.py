@@ -29,8 +29,10 @@ class ModeArrays:
 
     @property
     def frequencies_hz(self) -> np.ndarray:
+        """Natural frequency of each mode, Hz."""
         return np.array([m.frequency_hz for m in self.modes])
 
     @property
     def damping_ratios(self) -> np.ndarray:
+        """Damping ratio of each mode (fraction of critical)."""
         return np.array([m.damping_ratio for m in self.modes])

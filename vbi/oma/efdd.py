@@ -154,6 +154,7 @@ class EfddMode:
     correlation: np.ndarray = field(default=None, repr=False, compare=False)  # normalised (corrected)
 
     def to_dict(self) -> dict:
+        """Plain data (JSON-ready), without the correlation function arrays."""
         d = {k: v for k, v in asdict(self).items() if k not in ("lag_s", "correlation")}
         d["shape"], d["bell_hz"], d["lag_range_s"] = list(self.shape), list(self.bell_hz), list(self.lag_range_s)
         return d
@@ -236,10 +237,12 @@ class EfddResult(ModeArrays):
     settings: dict
 
     def to_dict(self) -> dict:
+        """Plain data (JSON-ready): method, settings, requested frequencies (Hz) and modes."""
         return {"method": "efdd", "settings": dict(self.settings), "requested_hz": list(self.requested_hz),
                 "modes": [m.to_dict() for m in self.modes]}
 
     def to_json(self, path=None) -> str:
+        """:meth:`to_dict` as JSON text, also written (atomically) to ``path`` if given."""
         return json_text(self.to_dict(), path)
 
     def to_csv(self, path=None) -> str:

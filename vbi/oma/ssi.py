@@ -231,6 +231,7 @@ class SsiResult(ModeArrays):
         return d
 
     def to_json(self, path=None, include_diagram: bool = False) -> str:
+        """:meth:`to_dict` as JSON text, also written (atomically) to ``path`` if given."""
         return json_text(self.to_dict(include_diagram), path)
 
     def to_csv(self, path=None) -> str:

@@ -146,6 +146,7 @@ class SelectedMode:
     max_order: int
 
     def to_dict(self) -> dict:
+        """Plain data (JSON-ready); the complex shape as [real, imaginary] pairs."""
         d = asdict(self)
         d["shape"] = list(self.shape)
         d["shape_complex"] = [[c.real, c.imag] for c in self.shape_complex]
