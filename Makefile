@@ -25,6 +25,10 @@ STAMP := $(VENV)/.vbi-installed
 PIP := $(VENV_PY) -m pip --disable-pip-version-check --no-input
 
 NOTEBOOKS := $(sort $(wildcard book/*.ipynb))
+# nbval executes and checks chapters 00-05 (the model, Tables 2, 6 and 7); the ensemble
+# chapters 06 onward run in tests/test_chapters.py with the small sizes of
+# tests/chapter_smoke.yaml (papermill), and at full size only in `make book`.
+NBVAL_NOTEBOOKS := $(sort $(wildcard book/0[0-5]_*.ipynb))
 # Outputs in book/_build/.jupyter_cache depend on vbi/ and parameters/, which jupyter-cache
 # does not see (it hashes the notebook's code cells only); a change there drops that cache.
 BOOK_INPUTS := $(wildcard vbi/*.py vbi/*/*.py) $(shell find parameters -name '*.yaml' 2>/dev/null) environment.lock
@@ -78,14 +82,14 @@ NBVAL_ARGS = -p no:cacheprovider --nbval-lax --nbval-current-env --nbval-sanitiz
 
 test: $(STAMP)
 	$(call run_pytest,tests)
-	@test -n "$(NOTEBOOKS)" || { echo "make test: no notebooks in book/" >&2; exit 1; }
-	$(call run_pytest,$(NBVAL_ARGS) $(NOTEBOOKS))
+	@test -n "$(NBVAL_NOTEBOOKS)" || { echo "make test: no notebooks book/0[0-5]_*.ipynb" >&2; exit 1; }
+	$(call run_pytest,$(NBVAL_ARGS) $(NBVAL_NOTEBOOKS))
 
 test-unit: $(STAMP)
 	$(call run_pytest,tests)
 
 test-notebooks: $(STAMP)
-	$(call run_pytest,$(NBVAL_ARGS) $(NOTEBOOKS))
+	$(call run_pytest,$(NBVAL_ARGS) $(NBVAL_NOTEBOOKS))
 
 # Stored outputs are what nbval compares and what readers of the repository see: after
 # editing a chapter, re-execute it here (cwd = book/, no timing metadata) and commit it.

@@ -1,0 +1,6 @@
+# Study chapters too long for nbval on every `make test` (chapters 06 onward: Monte Carlo
+# ensembles). tests/test_chapters.py runs each of them top to bottom with papermill, with the
+# small parameters below injected into its `parameters` cell, in a temporary copy of book/.
+# Every chapter outside nbval's set (Makefile: NBVAL_NOTEBOOKS) must have an entry here.
+# `make book` runs them at full size.
+{}
