@@ -7,7 +7,7 @@ import pickle
 import numpy as np
 import pytest
 
-from vbi import montecarlo
+from vbi import montecarlo, montecarlo_study
 
 CALLS_ENV = "VBI_TEST_MC_CALLS"
 
@@ -71,3 +71,65 @@ def test_keys_follow_content_task_and_code():
     with pytest.raises(TypeError):
         montecarlo.task_name(lambda x: x)
     assert pickle.loads(pickle.dumps(draw)) is draw
+
+
+# --------------------------------------------------------------------------- statistics
+def test_wilson_interval_known_values():
+    from vbi.oma.montecarlo_stats import wilson_interval
+    # Brown, Cai & DasGupta (2001) / textbook values, 95 %
+    assert wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=5e-5)
+    lo, hi = wilson_interval(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(3.8415 / 13.8415, abs=1e-4)       # z^2 / (n + z^2)
+    lo, hi = wilson_interval(50, 50)
+    assert hi == 1.0 and lo == pytest.approx(50 / (50 + 1.959964 ** 2), abs=1e-6)
+    assert wilson_interval(81, 263) == pytest.approx((0.2553, 0.3662), abs=5e-4)  # by hand from the formula
+    a, b = wilson_interval(5, 10, 0.99)
+    assert a < 0.2366 and b > 0.7634
+    from vbi.errors import ParameterError
+    with pytest.raises(ParameterError, match="k = 11"):
+        wilson_interval(11, 10)
+
+
+def test_percentile_and_tables():
+    from vbi.oma import montecarlo_stats as ms
+    assert ms.percentile_of(3.0, [1, 2, 3, 4, 5]) == 50.0
+    assert ms.percentile_of(0.0, [1, 2]) == 0.0 and ms.percentile_of(9.0, [1, 2, np.nan]) == 100.0
+    assert np.isnan(ms.percentile_of(np.nan, [1, 2]))
+    rows = [{"definition": "std", "roughness_class": "A", "method": "fdd", "mode": "I", "noise_level": 0.0,
+             "detected": i < 7, "frequency_hz": 4.0, "damping_ratio": 0.02, "seed": i} for i in range(10)]
+    (t,) = ms.detection_table(rows)
+    assert (t["n"], t["detected"], t["rate"]) == (10, 7, 0.7)
+    assert (t["low"], t["high"]) == ms.wilson_interval(7, 10)
+    e = ms.errors(rows, {"I": (3.9, 0.01)})
+    assert len(e) == 7 and e[0]["frequency_error_pct"] == pytest.approx(100 * 0.1 / 3.9)
+    assert e[0]["damping_error_pp"] == pytest.approx(1.0)
+
+
+# --------------------------------------------------------------------------- the study, tiny
+@pytest.mark.slow
+def test_tiny_monte_carlo_end_to_end(tmp_path):
+    from vbi import parameters
+    from vbi.oma import montecarlo_stats as ms
+    from vbi.oma.settings import load_settings
+    spec = montecarlo_study.load_study()
+    spec = montecarlo_study.StudySpec(**{**spec.__dict__, "seeds": (1, 2), "classes": ("A",), "noise_levels": (0.0, 0.3)})
+    params = parameters.load(parameters.default_path())
+    cs = montecarlo_study.cases(spec, params, load_settings(), duration_s=120.0)
+    rows = montecarlo_study.run_study(cs, jobs=2, progress=False, cache_dir=tmp_path)
+    assert len(rows) == 2 * 2 * 2 * 3 * 3              # seeds x levels x definitions x methods x modes
+    again = montecarlo_study.run_study(cs, jobs=1, progress=False, cache_dir=tmp_path)
+    np.testing.assert_array_equal([r["frequency_hz"] for r in again], [r["frequency_hz"] for r in rows])
+    # no noise: the same identification for both definitions
+    z_std = [r for r in rows if r["noise_level"] == 0 and r["definition"] == "std"]
+    z_pk = [r for r in rows if r["noise_level"] == 0 and r["definition"] == "peak"]
+    np.testing.assert_array_equal([r["frequency_hz"] for r in z_std], [r["frequency_hz"] for r in z_pk])
+    truth = montecarlo_study.truth(params)
+    assert truth["I"][0] == pytest.approx(3.8946, abs=5e-4) and truth["II"][1] == pytest.approx(0.00661, abs=2e-4)
+    # mode I at no noise: found by every method, close to the coupled system's mode
+    for m in ("fdd", "efdd", "ssi"):
+        hits = ms.select(rows, method=m, mode="I", noise_level=0.0, definition="std")
+        assert all(r["detected"] for r in hits), m
+        for e in ms.errors(hits, truth):
+            assert abs(e["frequency_error_pct"]) < 1.0 and e["mac"] > 0.99
+            if m == "ssi":
+                assert abs(e["damping_error_pp"]) < 0.5

@@ -15,8 +15,8 @@ anything else is recomputed.  Files are written atomically (:func:`vbi.files.ato
 parallel runs never see half a result.  Results depend on the item alone (each task draws its
 random numbers from the item's seed), hence ``jobs=1`` and ``jobs=2`` give identical lists.
 
-The per-seed study of chapter 6 (:func:`seed_study`) is such a task; see
-:mod:`vbi.oma.montecarlo_stats` for the statistics of its rows.
+The per-seed study of chapter 6 (:func:`vbi.montecarlo_study.seed_study`) is such a task;
+:mod:`vbi.oma.montecarlo_stats` gives the statistics of its rows.
 """
 from __future__ import annotations
 
