@@ -77,13 +77,20 @@ class _Spectra:
         self.m, self.fs, self.window = a.shape[1], fs, s.window
         self.dof = fdd.welch_dof(self.w, self.nperseg - self.noverlap, self.K)
 
-    def fdd(self, sigma: np.ndarray):
-        """:func:`vbi.oma.fdd.fdd` of ``x + sigma z`` (equal up to round-off)."""
+    def fdd(self, sigma: np.ndarray, max_hz: float | None = None):
+        """:func:`vbi.oma.fdd.fdd` of ``x + sigma z`` (equal up to round-off and the phase of
+        the singular vectors); lines above ``max_hz`` (if given) are left at zero."""
         from .oma import fdd
-        u, sv, _ = np.linalg.svd(_combine(self.G, self.m, sigma))
-        return fdd.FddResult(frequency_hz=np.fft.rfftfreq(self.nperseg, 1.0 / self.fs), singular_values=sv,
-                             first_vector=np.ascontiguousarray(u[:, :, 0]), fs_hz=self.fs, nperseg=self.nperseg,
-                             noverlap=self.noverlap, n_segments=self.K, dof=self.dof, window=self.window)
+        f = np.fft.rfftfreq(self.nperseg, 1.0 / self.fs)
+        n = len(f) if max_hz is None else min(len(f), int(np.searchsorted(f, max_hz)) + 1)
+        # G is Hermitian: its eigen-decomposition is its SVD, at half the cost
+        lam, vec = np.linalg.eigh(_combine(self.G[:n], self.m, sigma))
+        sv = np.zeros((len(f), self.m))
+        u1 = np.zeros((len(f), self.m), complex)
+        sv[:n], u1[:n] = np.maximum(lam[:, ::-1], 0.0), vec[:, :, -1]
+        return fdd.FddResult(frequency_hz=f, singular_values=sv, first_vector=u1, fs_hz=self.fs,
+                             nperseg=self.nperseg, noverlap=self.noverlap, n_segments=self.K, dof=self.dof,
+                             window=self.window)
 
 
 def _combine(R: np.ndarray, m: int, sigma: np.ndarray) -> np.ndarray:
@@ -203,7 +210,7 @@ def seed_study(case: SeedCase) -> list[dict]:
             got = {r.mode: r for r in mode_rows(ident, ref, noise_level=p,
                                                 relative_tolerance=s.match_relative_tolerance)
                    if r.status == "detected"}
-            F_e = sp_e.fdd(sigma) if sp_e is not None and got else None
+            F_e = sp_e.fdd(sigma, 1.5 * max(r.frequency_hz for r in got.values())) if sp_e and got else None
             ssi_modes = cor.modes(sigma, xs) if cor is not None else ()
             for lab, f_ref, shape in refs:
                 r = got.get(lab)
