@@ -1,8 +1,12 @@
 """Benchmark: the paper's full scenario and the FDD of its record (``python -m vbi bench``).
 
 Reports wall time excluding JIT compilation (the kernel is compiled by a short warm-up
-run first), the simulated steps per second, the process's peak resident memory and the
-FDD time for all noise levels.  Figures are measured, never asserted in tests.
+run first), the simulated steps per second, the process's peak resident memory, the
+FDD time for all noise levels, and the Monte Carlo throughput: paper runs with their whole
+identification (:func:`vbi.montecarlo_study.seed_study`: 7 levels x 2 definitions x FDD, EFDD,
+SSI) per minute over the usable cores, in a fresh process (cold: imports and the kernel's
+load from numba's cache included) and in this one (warm).  Figures are measured, never
+asserted in tests.
 """
 from __future__ import annotations
 
@@ -22,6 +26,8 @@ def add_arguments(p) -> None:
                    help="parameter file (default: parameters/paper.yaml)")
     p.add_argument("--repeat", type=int, default=3, help="timed repetitions of the simulation (best is reported)")
     p.add_argument("--roughness", default="A", help="ISO class for the benchmark run (default A)")
+    p.add_argument("--mc-seeds", type=int, default=4, metavar="N",
+                   help="paper runs of the Monte Carlo throughput figures, cold and warm (default 4; 0: skip)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
@@ -29,7 +35,7 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run(params_path=None, repeat: int = 3, roughness_class: str = "A") -> dict:
+def run(params_path=None, repeat: int = 3, roughness_class: str = "A", mc_seeds: int = 4) -> dict:
     """Figures of the benchmark (see the module docstring) as a flat dict."""
     from . import parameters, simulation
     from .oma.settings import load_settings
@@ -56,8 +62,58 @@ def run(params_path=None, repeat: int = 3, roughness_class: str = "A") -> dict:
                 "us_per_step": round(best / steps * 1e6, 3),
                 "peak_rss_mb_after_simulate": round(_peak_rss_mb(), 1)})
     out.update(identification_timings(rec, settings, repeat))
+    if mc_seeds > 0:
+        out.update(montecarlo_throughput(path, mc_seeds, roughness_class))
     out["peak_rss_mb"] = round(_peak_rss_mb(), 1)
     return out
+
+
+_MC_SCRIPT = """
+import sys, time
+t = time.perf_counter()
+from vbi import montecarlo_study as ms, parameters
+from vbi.oma.settings import load_settings
+n, path, cls = int(sys.argv[1]), sys.argv[2], sys.argv[3]
+cs = ms.cases(ms.load_study(), parameters.load(path), load_settings(), seeds=range(90001, 90001 + n), classes=(cls,))
+ms.map_seeds(ms.seed_study, cs, progress=False, cache=False)
+print(time.perf_counter() - t)
+"""
+
+
+def montecarlo_throughput(params_path, n: int = 4, roughness_class: str = "A") -> dict:
+    """Paper runs with their identification per minute (:func:`vbi.montecarlo_study.seed_study`
+    through :func:`vbi.montecarlo.map_seeds` on the usable cores, results not cached).
+
+    Parameters
+    ----------
+    params_path : path
+        The parameter file.
+    n : int
+        Runs per measurement (seeds 90001.., not the study's).
+    roughness_class : str
+        ISO class.
+
+    Returns
+    -------
+    dict
+        ``mc_jobs``; ``mc_cold_runs_per_min``: a fresh ``python`` process, its imports
+        included; ``mc_warm_runs_per_min``: in this process (package imported, kernel compiled).
+    """
+    import subprocess
+    from . import montecarlo_study as ms, parameters
+    from .montecarlo import usable_cores
+    from .oma.settings import load_settings
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", _MC_SCRIPT, str(n), str(params_path), roughness_class], check=True,
+                   stdout=subprocess.DEVNULL)
+    cold = time.perf_counter() - t
+    cs = ms.cases(ms.load_study(), parameters.load(params_path), load_settings(), seeds=range(90101, 90101 + n),
+                  classes=(roughness_class,))
+    t = time.perf_counter()
+    ms.map_seeds(ms.seed_study, cs, progress=False, cache=False)
+    warm = time.perf_counter() - t
+    return {"mc_jobs": usable_cores(), "mc_runs": n, "mc_cold_runs_per_min": round(60.0 * n / cold, 1),
+            "mc_warm_runs_per_min": round(60.0 * n / warm, 1)}
 
 
 def identification_timings(record, settings, repeat: int = 3) -> dict:
@@ -102,7 +158,7 @@ def identification_timings(record, settings, repeat: int = 3) -> dict:
 
 def main(args) -> int:
     """``python -m vbi bench``: print the figures (as JSON with ``--json``)."""
-    res = run(args.params, args.repeat, args.roughness)
+    res = run(args.params, args.repeat, args.roughness, args.mc_seeds)
     if args.json:
         json.dump(res, sys.stdout, indent=2)
         sys.stdout.write("\n")
