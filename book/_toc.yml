@@ -8,4 +8,5 @@ chapters:
   - file: 03_roughness
   - file: 04_identification_ideal
   - file: 05_noise_sweep
+  - file: 06_monte_carlo
   - file: api

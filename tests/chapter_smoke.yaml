@@ -3,4 +3,9 @@
 # small parameters below injected into its `parameters` cell, in a temporary copy of book/.
 # Every chapter outside nbval's set (Makefile: NBVAL_NOTEBOOKS) must have an entry here.
 # `make book` runs them at full size.
-{}
+06_monte_carlo.ipynb:              # 2 seeds x class A x 2 levels, 120-s records: ~20 s
+  n_seeds: 2
+  classes: [A]
+  noise_levels: [0.0, 0.3]
+  duration_s: 120.0
+  jobs: 2

@@ -116,6 +116,27 @@ def _store(path: Path, key: str, result: Any) -> None:
     atomic_write(path, pickle.dumps({"key": key, "result": result}, protocol=pickle.HIGHEST_PROTOCOL))
 
 
+def _lookup(task: Callable, items: list, cache: bool, folder: Path) -> tuple[list, list, list[int]]:
+    """Keys, the cached results (None where missing) and the indices still to compute."""
+    code = _code_digest(task) if cache else ""
+    keys = [result_key(task, it, code) for it in items] if cache else [None] * len(items)
+    results: list = [None] * len(items)
+    todo = []
+    for i, k in enumerate(keys):
+        hit, value = _load(folder / f"{k}.pkl", k) if cache else (False, None)
+        if hit:
+            results[i] = value
+        else:
+            todo.append(i)
+    return keys, results, todo
+
+
+def pending(task: Callable, items: Sequence[Any], *, cache_dir: str | os.PathLike | None = None) -> list[int]:
+    """Indices of the ``items`` whose ``task`` result is not in the cache (what
+    :func:`map_seeds` would compute)."""
+    return _lookup(task, list(items), True, _cache_root(cache_dir) / SUBDIR)[2]
+
+
 def usable_cores() -> int:
     """Cores this process may run on (``os.sched_getaffinity``; else ``os.cpu_count()``)."""
     try:
@@ -166,16 +187,7 @@ def map_seeds(task: Callable[[Any], Any], items: Sequence[Any], *, jobs: int | N
     items = list(items)
     jobs = usable_cores() if jobs is None else validate.integer("jobs", jobs, lo=1)
     folder = _cache_root(cache_dir) / SUBDIR
-    code = _code_digest(task) if cache else ""
-    keys = [result_key(task, it, code) for it in items] if cache else [None] * len(items)
-    results: list = [None] * len(items)
-    todo = []
-    for i, k in enumerate(keys):
-        hit, value = _load(folder / f"{k}.pkl", k) if cache else (False, None)
-        if hit:
-            results[i] = value
-        else:
-            todo.append(i)
+    keys, results, todo = _lookup(task, items, cache, folder)
     from tqdm.auto import tqdm
     bar = tqdm(total=len(items), initial=len(items) - len(todo), disable=not progress, desc=task.__name__)
 

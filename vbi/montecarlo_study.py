@@ -312,3 +312,15 @@ def run_study(cases_: Sequence[SeedCase], *, jobs: int | None = None, progress: 
     """All rows of the study: :func:`seed_study` of every case through :func:`map_seeds`."""
     return [r for rows in map_seeds(seed_study, cases_, jobs=jobs, progress=progress, cache_dir=cache_dir)
             for r in rows]
+
+
+#: Columns of the study's CSV (:func:`write_rows`), in order.
+COLUMNS = ("roughness_class", "seed", "definition", "noise_level", "method", "mode", "reference_hz", "detected",
+           "frequency_hz", "damping_ratio", "mac")
+
+
+def write_rows(path: str | os.PathLike, rows: Sequence[dict]) -> Path:
+    """Write the study's rows as CSV (:data:`COLUMNS`), atomically; returns the path."""
+    from .csvio import csv_text
+    from .files import atomic_write
+    return atomic_write(path, csv_text(list(COLUMNS), [[r[c] for c in COLUMNS] for r in rows]))
