@@ -49,6 +49,8 @@ $(STAMP): environment.lock pyproject.toml
 	@$(VENV_PY) -c 'import sys; v = "%d.%d" % sys.version_info[:2]; sys.exit(v != "3.11" and f"make: environment.lock is pinned for Python 3.11, $(VENV) has {v}: remove $(VENV), rerun with PYTHON=python3.11")'
 	$(PIP) install --progress-bar off --require-hashes -r environment.lock
 	$(PIP) install --progress-bar off --no-deps --no-build-isolation -e .
+	@# the venv's python3 kernelspec: kernels over IPC sockets (vbi/notebook_kernel.py)
+	$(VENV_PY) -m vbi.notebook_kernel install
 	@# build matplotlib's font cache now, not on stderr inside the first notebook
 	$(VENV_PY) -c 'import matplotlib.pyplot'
 	touch $@
