@@ -3,8 +3,9 @@
 * Fryba's series for a constant force crossing a simply supported beam (Euler-Bernoulli
   and shear beam without rotary inertia);
 * a modal-superposition model of sprung masses with wheels crossing the beam (plus
-  parked instrumented vehicles and a road profile), written here from Eqs. (1)-(5),
+  parked instrumented vehicles and a road profile), written from Eqs. (1)-(5),
   (10) and (12) and integrated by ``scipy.integrate.solve_ivp``;
+  the references are in ``vbi.verification`` (the book plots the same comparisons);
 * order of convergence of the time integration, determinism, static equilibrium and
   chunking invariance.
 
@@ -16,32 +17,12 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
-from vbi import beam, roughness, simulation
+from vbi import roughness, simulation
 from vbi.parameters import paper
 from vbi.traffic import Traffic
-
-
-def single_span(**kw):
-    """The paper's bridge, no parked vehicles, flat road, vehicle enters at x = 0."""
-    base = dict(instrumented__positions_m=[], record__bridge_x_m=[7.5, 15.0, 22.5],
-                roughness__iso_class="none", road__approach_length_m=0.0)
-    base.update(kw)
-    return paper(**base)
-
-
-def beam_constants(b):
-    G_mod = b.youngs_modulus_pa / (2.0 * (1.0 + b.poisson_ratio))
-    return b.youngs_modulus_pa * b.second_moment_m4, G_mod * b.shear_area_m2, b.density_kg_m3 * b.area_m2
-
-
-def omega_sine_modes(b, n):
-    """w_n of the simply supported beam without rotary inertia, modes sin(n pi x / L):
-    bending and shear flexibility in series (tends to Euler-Bernoulli for G A_s -> inf)."""
-    EI, GAs, m = beam_constants(b)
-    k = np.asarray(n, float) * math.pi / b.length_m
-    return 1.0 / np.sqrt(m / (EI * k**4) + m / (GAs * k**2))
+from vbi.verification import (beam_constants, constant_force, correlation, fryba_deflection,
+                              modal_vbi, observed_orders as orders, rms, single_span)
 
 
 def times(rec, dt):
@@ -49,28 +30,6 @@ def times(rec, dt):
 
 
 # =========================================================================== (a) Fryba
-def fryba_deflection(b, P, v, x, t, n_terms):
-    """Upward deflection at x of the undamped simply supported beam under a downward
-    force P entering at t = 0 with speed v (Fryba 1972):
-    w = -sum 2P/(m L) / (w_n^2 - W_n^2) [sin W_n t - W_n/w_n sin w_n t] sin(n pi x / L),
-    W_n = n pi v / L, while the force is on the beam; free vibration afterwards."""
-    _, _, m = beam_constants(b)
-    L = b.length_m
-    T = L / v
-    w = np.zeros_like(t)
-    for n in range(1, n_terms + 1):
-        wn = float(omega_sine_modes(b, n))
-        On = n * math.pi * v / L
-        c = 2 * P / (m * L) / (wn**2 - On**2)
-        q_on = c * (np.sin(On * t) - On / wn * np.sin(wn * t))
-        qT = c * (math.sin(On * T) - On / wn * math.sin(wn * T))
-        vT = c * On * (math.cos(On * T) - math.cos(wn * T))
-        tau = t - T
-        q_off = qT * np.cos(wn * tau) + vT / wn * np.sin(wn * tau)
-        w -= np.where(t <= T, q_on, q_off) * math.sin(n * math.pi * x / L)
-    return w
-
-
 @pytest.mark.parametrize("shear_area, label", [(1e6, "Euler-Bernoulli"), (2.4, "Timoshenko, no rotary inertia")])
 def test_moving_constant_force_matches_fryba(shear_area, label):
     P, v = 100e3, 20.0
@@ -79,8 +38,7 @@ def test_moving_constant_force_matches_fryba(shear_area, label):
                          integration__duration_s=2.0)
     # a "vehicle" of weight P on a 1e-6 N/m spring with no damping and no wheel mass is a
     # constant force: the suspension transmits 1e-6 N/m x (um) ~ 1e-10 N
-    force = Traffic.single(speed_m_s=v, body_mass_kg=P / params.integration.gravity_m_s2,
-                           stiffness_n_m=1e-6, damping_n_s_m=0.0, wheel_mass_kg=0.0)
+    force = constant_force(params, force_n=P, speed_m_s=v)
     rec = simulation.simulate(params, force)
     t = times(rec, dt)
     for j, x in enumerate(params.bridge_x_m):
@@ -105,115 +63,6 @@ def test_moving_constant_force_matches_fryba(shear_area, label):
 
 # =========================================================================== (b) sprung mass
 TRUCK = dict(speed_m_s=20.0, body_mass_kg=10e3, stiffness_n_m=400e3, damping_n_s_m=8e3, wheel_mass_kg=100.0)
-
-
-def modal_vbi(params, moving, parked, t_out, x_out, n_modes=20, road=None):
-    """Independent modal-superposition solution of sprung masses crossing the beam.
-
-    w(x, t) = sum_n Y_n(t) sin(n pi x / L); modal mass m L / 2, w_n of the shear beam,
-    zeta_n = a0 / (2 w_n) + a1 w_n / 2 from vbi's Rayleigh coefficients.
-
-    ``moving``: list of (t_in, vehicle dict) -- the vehicle is at x = 0 at t_in, then at
-    x = v (t - t_in).  Body q_v (from its static position); wheel on the beam
-    q_w = w(x, t), so q_w' = w_t + v w_x and q_w'' = w_tt + 2 v w_xt + v^2 w_xx.
-    Suspension force on the wheel s = c_v (q_v' - q_w' - r') + k_v (q_v - q_w - r) with the
-    road profile r(x) and r' = v dr/dx (Eqs. 1, 12); m_v q_v'' = -s; the beam carries the
-    downward force (m_v + m_w) g + m_w q_w'' - s at the contact (Eqs. 2, 10).  A vehicle
-    enters resting on the profile (q_v = r(0), q_v' = v r'(0)), as vbi does.
-    ``parked``: list of (x, m_v, k_v, c_v, m_w), v = 0, starting from the modal static
-    equilibrium.  ``road``: (r, dr/dx) callables, default flat.
-    Returns bridge displacement and acceleration at x_out and the parked body accelerations.
-    """
-    b = params.bridge
-    g = params.integration.gravity_m_s2
-    L = b.length_m
-    _, _, m = beam_constants(b)
-    k = np.arange(1, n_modes + 1) * math.pi / L
-    om = omega_sine_modes(b, np.arange(1, n_modes + 1))
-    a0, a1 = beam.rayleigh_coefficients(b)
-    zeta = a0 / (2 * om) + a1 * om / 2
-    Mn = m * L / 2
-    r, dr = road if road is not None else (lambda x: 0.0, lambda x: 0.0)
-    nm = n_modes
-    veh = [(t_in, *(d[key] for key in ("speed_m_s", "body_mass_kg", "stiffness_n_m", "damping_n_s_m",
-                                         "wheel_mass_kg"))) for t_in, d in moving]
-    psi = [np.sin(k * xp) for xp, *_ in parked]
-    i_park = 2 * nm + 2 * len(veh)
-
-    def accelerations(t, y):
-        Y, Yd = y[:nm], y[nm:2 * nm]
-        A = np.diag(np.full(nm, Mn))
-        rhs = -Mn * (2 * zeta * om * Yd + om**2 * Y)
-        q_dd = np.zeros(len(veh))
-        for i, (t_in, v, mv, kv, cv, mw) in enumerate(veh):
-            x = v * (t - t_in)
-            if not 0.0 <= x <= L:
-                continue      # not yet on the road, or on the rigid exit road: no effect on the beam
-            ph, dph = np.sin(k * x), k * np.cos(k * x)
-            d2ph = -k * k * ph
-            q, qd = y[2 * nm + 2 * i], y[2 * nm + 2 * i + 1]
-            s = cv * (qd - (ph @ Yd + v * (dph @ Y)) - v * dr(x)) + kv * (q - ph @ Y - r(x))
-            A += mw * np.outer(ph, ph)
-            rhs -= ph * ((mv + mw) * g + mw * (2 * v * (dph @ Yd) + v * v * (d2ph @ Y)) - s)
-            q_dd[i] = -s / mv
-        p_dd = []
-        for i, (xp, mvp, kvp, cvp, mwp) in enumerate(parked):
-            j = i_park + 2 * i
-            s = cvp * (y[j + 1] - psi[i] @ Yd) + kvp * (y[j] - psi[i] @ Y - r(xp))
-            A += mwp * np.outer(psi[i], psi[i])
-            rhs -= psi[i] * ((mvp + mwp) * g - s)
-            p_dd.append(-s / mvp)
-        return np.linalg.solve(A, rhs), q_dd, p_dd
-
-    def f(t, y):
-        Ydd, q_dd, p_dd = accelerations(t, y)
-        dy = np.zeros_like(y)
-        dy[:nm], dy[nm:2 * nm] = y[nm:2 * nm], Ydd
-        for i, (t_in, v, *_rest) in enumerate(veh):
-            if 0.0 <= v * (t - t_in) <= L:
-                dy[2 * nm + 2 * i], dy[2 * nm + 2 * i + 1] = y[2 * nm + 2 * i + 1], q_dd[i]
-        for i, a in enumerate(p_dd):
-            j = i_park + 2 * i
-            dy[j], dy[j + 1] = y[j + 1], a
-        return dy
-
-    y0 = np.zeros(i_park + 2 * len(parked))
-    for i, (xp, mvp, kvp, cvp, mwp) in enumerate(parked):
-        y0[:nm] -= (mvp + mwp) * g * psi[i] / (Mn * om**2)
-    for i, (xp, *_rest) in enumerate(parked):
-        y0[i_park + 2 * i] = psi[i] @ y0[:nm] + r(xp)
-    for i, (t_in, v, *_rest) in enumerate(veh):
-        y0[2 * nm + 2 * i], y0[2 * nm + 2 * i + 1] = r(0.0), v * dr(0.0)
-    # piecewise between vehicle entries and exits (the right-hand side jumps there); the
-    # dense output of the 8th-order Dormand-Prince pair is accurate to the tolerance
-    t_end = float(t_out[-1])
-    cuts = sorted({0.0, t_end} | {c for t_in, v, *_ in veh for c in (t_in, t_in + L / v) if 0.0 < c < t_end})
-    opts = dict(method="DOP853", rtol=1e-10, atol=1e-14, max_step=1e-3, dense_output=True)
-    ys = np.empty((len(y0), len(t_out)))
-    y = y0
-    for ta, tb in zip(cuts[:-1], cuts[1:]):
-        sol = solve_ivp(f, (ta, tb), y, **opts)
-        assert sol.success
-        sel = (t_out >= ta) & (t_out <= tb)
-        ys[:, sel] = sol.sol(t_out[sel])
-        y = sol.y[:, -1]
-    shapes = np.sin(np.outer(x_out, k))
-    disp = (shapes @ ys[:nm]).T
-    acc = np.empty_like(disp)
-    pacc = np.empty((len(t_out), len(parked)))
-    for i, t in enumerate(t_out):
-        Ydd, _, p_dd = accelerations(t, ys[:, i])
-        acc[i] = shapes @ Ydd
-        pacc[i] = p_dd
-    return disp, acc, pacc
-
-
-def correlation(a, b):
-    return np.corrcoef(a, b)[0, 1]
-
-
-def rms(a):
-    return np.sqrt(np.mean(a**2))
 
 
 SPRUNG_DT = 0.001
@@ -387,19 +236,12 @@ def dt_study():
 
 
 def observed_orders(dt_study, beam_name, channel):
-    """log2 of successive differences between halvings, rms over the common samples
-    (multiples of the coarsest step) at t = 0.2 ... 1.45 s.  The window keeps clear of
+    """vbi.verification.observed_orders at t = 0.2 ... 1.45 s.  The window keeps clear of
     the entry (t = 0) and exit (t = 1.5 s) of the truck, where its load ramps linearly
     from / to zero at a support: the acceleration has a kink there, which a difference
     quotient resolves only to O(dt) for a sample or two."""
-    common = []
-    for dt in DTS:
-        s = int(round(DTS[0] / dt))
-        common.append(getattr(dt_study[beam_name, dt], channel)[::s, 0])
-    t = np.arange(len(common[0])) * DTS[0]
-    m = (t >= 0.2) & (t <= 1.45)
-    diffs = [rms(common[i][m] - common[i + 1][m]) for i in range(len(DTS) - 1)]
-    return np.log2(np.array(diffs[:-1]) / np.array(diffs[1:]))
+    return orders([getattr(dt_study[beam_name, dt], channel)[:, 0] for dt in DTS], DTS,
+                  window_s=(0.2, 1.45))
 
 
 @pytest.mark.parametrize("beam_name", list(BEAMS))
@@ -467,3 +309,12 @@ def test_chunking_does_not_change_results(monkeypatch):
     pieces = simulation.simulate(params)
     for field in ("vehicle_acc", "bridge_acc", "bridge_disp"):
         assert np.array_equal(getattr(whole, field), getattr(pieces, field)), field
+
+
+def test_observed_orders_of_a_known_error():
+    # records equal to sin(t) + C dt^p on a 1 s window: the observed order is p
+    dts = (0.02, 0.01, 0.005, 0.0025)
+    for p in (1.0, 2.0):
+        recs = [np.sin(np.arange(int(round(1 / dt)) + 1) * dt) + 3.0 * dt**p * np.cos(
+            np.arange(int(round(1 / dt)) + 1) * dt) for dt in dts]
+        np.testing.assert_allclose(orders(recs, dts), p, rtol=1e-9)
