@@ -132,7 +132,8 @@ def test_subprocess_exit_code_and_usage():
                         "--set", "seed=-3"], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2 and r.stderr.strip() == "vbi: error: seed = -3: must be an integer >= 0 and <= 4294967295"
     r = subprocess.run([sys.executable, "-m", "vbi"], capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode == 2 and "usage:" in r.stderr
+    assert r.returncode == 2 and r.stderr.startswith("vbi: error: vbi: ") and "COMMAND" in r.stderr
+    assert r.stderr.count("\n") == 1 and "`vbi --help`" in r.stderr
 
 
 # ----------------------------------------------------------------------------- identify
@@ -305,3 +306,79 @@ def test_identification_timings_of_a_record(tmp_path):
     t = identification_timings(rec, st, repeat=1)
     assert t["fdd_samples"] == rec.n_samples and t["fdd_channels"] == 3 and t["fdd_noise_levels"] == 2
     assert 0 < t["fdd_all_levels_s"] <= t["identify_all_levels_s"]
+
+
+# ----------------------------------------------------------------------------- field records, export
+@pytest.mark.parametrize("fmt", ["uff", "csv"])
+def test_export_then_identify_gives_the_run_npz_table(tmp_path, capsys, fmt):
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
+    exported = tmp_path / f"run.{fmt}"
+    code, out, err = run(["export", str(run_npz), "--format", fmt, "--out", str(exported)], capsys)
+    assert code == 0 and out == "" and str(exported) in err and exported.is_file()
+    levels = ["--noise", "0", "0.2", "--seed", "3"]
+    code, _, _ = run(["identify", str(run_npz), *levels, "--out", str(tmp_path / "a.csv")], capsys)
+    assert code == 0
+    code, text, err = run(["identify", str(exported), "--params", PAPER, *levels,
+                           "--out", str(tmp_path / "b.csv")], capsys)
+    assert code == 0 and err == "" and "parked vehicle (rest test" in text
+    a, b = (tmp_path / "a.csv").read_text(), (tmp_path / "b.csv").read_text()
+    assert a == b and a.count("\n") > 6
+
+
+def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys):
+    from vbi.csvio import read_table_csv
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
+    rec = Record.load(run_npz)
+    # any channel names, upper-case TIME_S header; positions from --sensor-x
+    lines = ["TIME_S,left,mid,right"] + [",".join(repr(v) for v in (k / rec.fs, *row))
+                                          for k, row in enumerate(rec.vehicle_acc.tolist())]
+    csv_path = tmp_path / "field.csv"
+    csv_path.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "t.csv"
+    code, text, err = run(["identify", str(csv_path), "--sensor-x", "7.5", "15", "22.5", "--out", str(out)], capsys)
+    assert code == 0 and err == ""
+    assert "no vehicle band set aside" in text and "(left, mid, right)" in text
+    rows = read_table_csv(out)
+    assert {r["noise_level"] for r in rows} == {0.0}
+    labels = [r["mode"] for r in rows]
+    assert labels[:4] == ["peak 1", "peak 2", "peak 3", "peak 4"]
+    f = [r["frequency_hz"] for r in rows]
+    assert f == sorted(f) and abs(f[0] - 0.6) < 0.15          # the car's own mode is reported, not excluded
+    for f_ref in (3.896, 14.95, 31.61):                         # the three bridge modes are among the peaks
+        assert min(abs(v - f_ref) for v in f) < 0.02 * f_ref
+    # --vehicle-band sets the car's band aside: its peak becomes a "vehicle" row
+    code, text, _ = run(["identify", str(csv_path), "--sensor-x", "7.5", "15", "22.5",
+                         "--vehicle-band", "0.3", "0.9"], capsys)
+    assert code == 0 and "vehicle band set aside: [0.3, 0.9] Hz" in text
+    assert sum(l.split()[:2] == ["vehicle", "vehicle"] for l in text.splitlines()) == 1
+    # without positions: channel numbers; with --params, positions must come from somewhere
+    code, _, err = run(["identify", str(csv_path), "--params", PAPER, "--sensor-x", "1", "2"], capsys)
+    assert code == 2 and "sensor_x_m" in err and "3 finite positions" in err
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--vehicle-band", "0.9", "0.3"], "--vehicle-band = [0.9, 0.3]: must be"),
+    (["--vehicle-band", "1", "400"], "Nyquist"),
+    (["--method", "foo"], "invalid choice: 'foo'"),
+    (["--noise", "0.1"], "seed"),
+])
+def test_identify_field_bad_options(tmp_path, capsys, argv, words):
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=60.0)
+    csv_path = tmp_path / "r.csv"
+    assert cli.main(["export", str(run_npz), "--out", str(csv_path)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "t.csv"
+    code, _, err = run(["identify", str(csv_path), "--out", str(out), *argv], capsys)
+    assert code == 2 and words in err and err.count("\n") == 1 and not out.exists(), err
+
+
+def test_export_bad_input(tmp_path, capsys):
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=30.0)
+    for argv, words in ((["--out", str(tmp_path / "x.txt")], "--format uff|csv"),
+                        (["--out", str(tmp_path), "--format", "csv"], "is a directory"),
+                        (["--out", str(tmp_path / "no" / "x.csv")], "does not exist")):
+        code, _, err = run(["export", str(run_npz), *argv], capsys)
+        assert code == 2 and words in err and err.startswith("vbi: error: "), (argv, err)
+    code, _, err = run(["export", str(tmp_path / "nope.npz"), "--out", str(tmp_path / "x.csv")], capsys)
+    assert code == 2 and "nope.npz" in err and not (tmp_path / "x.csv").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -97,46 +98,118 @@ def _cmd_simulate(args) -> int:
 
 # ----------------------------------------------------------------------------- identify
 def _add_identify_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("record", metavar="RUN.npz", help="record written by `vbi simulate`")
+    p.add_argument("record", metavar="FILE",
+                   help="record: RUN.npz (vbi simulate), UFF dataset 58 (.uff/.unv) or CSV (time_s,<x1>,<x2>,...)")
+    p.add_argument("--params", default=None, metavar="PARAMS.yaml",
+                   help="bridge (reference modes) and instrumented vehicle (rest test) of a UFF/CSV record")
+    p.add_argument("--sensor-x", type=float, nargs="+", default=None, metavar="X",
+                   help="sensor positions along the bridge, m, one per channel (replace the file's)")
+    p.add_argument("--vehicle-band", type=float, nargs=2, default=None, metavar=("F1", "F2"),
+                   help="band (Hz) of the parked vehicle's own mode, set aside (instead of the rest test)")
+    p.add_argument("--method", dest="methods", action="append", default=None, choices=("fdd", "efdd", "ssi"),
+                   help="identification method (repeatable; default fdd)")
     p.add_argument("--noise", type=float, nargs="+", default=None, metavar="P",
-                   help="noise levels p (0.1 = 10 %%; default from the settings: 0 0.1 0.2 0.3)")
-    p.add_argument("--seed", type=int, default=None, help="noise seed (default: the record's seed)")
+                   help="noise levels p added (0.1 = 10 %%; default: the settings' for RUN.npz or with --params, "
+                        "else 0)")
+    p.add_argument("--seed", type=int, default=None, help="noise seed (default: the record's or --params' seed)")
     p.add_argument("--out", default=None, metavar="TABLE.csv", help="write the long-format result table")
     p.add_argument("--settings", default=None, metavar="YAML",
                    help="identification settings (default parameters/identification.yaml)")
     p.add_argument("--paper", default=None, metavar="YAML",
-                   help="published results to compare with (default parameters/paper_results.yaml)")
+                   help="published results to compare with (default parameters/paper_results.yaml; "
+                        "a RUN.npz is compared by default, a field record only with --paper)")
 
 
 def _cmd_identify(args) -> int:
-    """Identify RUN.npz at the noise levels, print Tables 6-7 next to the paper's, write --out.
-
-    Everything is read and checked before anything is written.
-    """
+    """Identify a record at the noise levels; print the table (Tables 6-7 next to the paper's for
+    a RUN.npz); write --out.  Everything is read and checked before anything is written."""
     from .oma.noise import check_noise_levels
-    from .oma.paper import format_comparison, load_paper_results
     from .oma.settings import load_settings
-    from .oma.study import identify_record
-    from .record import Record
-    settings = load_settings(args.settings)
-    paper = load_paper_results(args.paper)
+    validate.integer("--seed", args.seed, lo=0, none=True)
     levels = None if args.noise is None else check_noise_levels(args.noise, "--noise")
-    if args.seed is not None:
-        validate.integer("--seed", args.seed, lo=0)
-    if args.out is not None and Path(args.out).is_dir():
-        raise ParameterError(f"--out {args.out}: is a directory; give a file name such as table.csv")
+    out = None if args.out is None else _output_path("--out", args.out, "table.csv")
+    settings = load_settings(args.settings)
     path = str(args.record)
-    table = identify_record(Record.load(path), noise_levels=levels, seed=args.seed, settings=settings, source=path)
-    print(format_comparison(table, paper), end="")
-    if args.out is not None:
-        print(f"wrote {table.to_csv(args.out)}")
+    study = Path(path).suffix.lower() == ".npz" and not (args.params or args.sensor_x or args.vehicle_band)
+    if study:
+        from .oma.study import identify_record
+        from .field_identification import check_methods
+        from .record import Record
+        table = identify_record(Record.load(path), noise_levels=levels, seed=args.seed, settings=settings,
+                                source=path, **check_methods(args.methods))
+    else:
+        from . import fieldio
+        from .field_identification import identify_field
+        params = None
+        if args.params:
+            from .parameters import load
+            params = load(args.params)
+        rec = fieldio.read_record(path, sensor_x_m=args.sensor_x)
+        table = identify_field(rec, settings=settings, params=params, noise_levels=levels, seed=args.seed,
+                               vehicle_band_hz=args.vehicle_band, methods=args.methods)
+    if study or args.paper:
+        from .oma.paper import format_comparison, load_paper_results
+        text = format_comparison(table, load_paper_results(args.paper))
+    else:
+        from .field_identification import format_field
+        text = format_field(table, rec.names)
+    if out is not None:
+        table.to_csv(out)
+    sys.stdout.write(text)
+    if out is not None:
+        print(f"wrote {out}")
     return 0
 
 
+def _output_path(option: str, value: str, example: str) -> Path:
+    """An output file name the user gave: not a folder, its folder exists."""
+    p = Path(value)
+    if p.is_dir():
+        raise ParameterError(f"{option} = {value}: is a directory; must be a file name such as {example}")
+    if not p.parent.is_dir():
+        raise ParameterError(f"{option} = {value}: folder {p.parent} does not exist; must be a file in an existing "
+                             "folder")
+    return p
+
+
+# ----------------------------------------------------------------------------- export
+def _cmd_export(args) -> int:
+    """Write a RUN.npz's vehicle (and with --bridge deck) channels as UFF58 or CSV."""
+    from . import fieldio
+    validate.choice("--format", args.format, ("uff", "csv"), none=True)
+    fmt = args.format or {".uff": "uff", ".unv": "uff", ".csv": "csv"}.get(Path(args.out).suffix.lower())
+    if fmt is None:
+        raise ParameterError(f"--out = {args.out}: give --format uff|csv or a .uff/.unv/.csv suffix")
+    out = _output_path("--out", args.out, "run.uff" if fmt == "uff" else "run.csv")
+    path = fieldio.export_run(args.run, out, fmt=fmt, bridge=args.bridge, binary=not args.ascii)
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _add_export_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run", metavar="RUN.npz", help="record written by `vbi simulate`")
+    p.add_argument("--format", default=None, choices=("uff", "csv"),
+                   help="UFF dataset 58 (ARTeMIS, MACEC, pyOMA2) or CSV (default: from --out's suffix)")
+    p.add_argument("--out", required=True, metavar="FILE", help="file to write (.uff/.unv or .csv)")
+    p.add_argument("--bridge", action="store_true", help="also the deck's channels (bridge_acc at bridge_x)")
+    p.add_argument("--ascii", action="store_true", help="UFF as ASCII 58 (12 digits) instead of binary 58b (exact)")
+
+
 # ----------------------------------------------------------------------------- parser
+class UsageError(VbiError):
+    """A command line argparse rejects (unknown option, bad choice, missing argument)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage mistake is one ``vbi: error:`` line (via :class:`UsageError`)."""
+
+    def error(self, message: str):
+        raise UsageError(f"{self.prog}: {message} (see `{self.prog} --help`)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``vbi`` argument parser; each subcommand's ``func`` runs it on the parsed arguments."""
-    ap = argparse.ArgumentParser(prog="vbi", description=(
+    ap = _Parser(prog="vbi", description=(
         "Vehicle-bridge interaction and output-only modal identification from instrumented "
         "vehicles parked on a bridge (Ercolessi et al. 2021)."))
     ap.add_argument("--version", action="version", version=f"vbi {__version__}")
@@ -162,9 +235,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
     p.set_defaults(func=_cmd_simulate)
 
-    p = sub.add_parser("identify", help="FDD identification of a record at several noise levels")
+    p = sub.add_parser("identify", help="identify the modes of a record (RUN.npz, UFF58, CSV) at noise levels")
     _add_identify_args(p)
     p.set_defaults(func=_cmd_identify)
+
+    p = sub.add_parser("export", help="write a RUN.npz's channels as UFF dataset 58 or CSV")
+    _add_export_args(p)
+    p.set_defaults(func=_cmd_export)
     try:
         from . import sweep
         p = sub.add_parser("sweep", help="run a chapter notebook over a parameter grid (papermill)")
@@ -179,13 +256,24 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real stdout (pytest capture)
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``vbi ARGV...``; the exit status (0, 1 for a sweep with failed points, 2 for a user
     mistake, reported as one ``vbi: error: ...`` line on stderr, 130 when interrupted)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
+    except BrokenPipeError:  # e.g. `vbi modes ... | head -1`: the reader has gone, not an error
+        _quiet_stdout()
+        return 0
     except VbiError as exc:
         print(f"vbi: error: {exc}", file=sys.stderr)
         return 2
@@ -196,5 +284,3 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vbi: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:  # e.g. `vbi modes ... | head`
-        return 0
