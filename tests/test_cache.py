@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import json
 import multiprocessing
+import os
 import sys
 import time
 import types
@@ -16,7 +17,7 @@ import pytest
 
 import vbi
 from vbi import cache, parameters
-from vbi.errors import InputFileError
+from vbi.errors import InputFileError, ParameterError
 from vbi.record import Record
 
 
@@ -221,3 +222,93 @@ def test_cache_folder_that_is_a_file_is_one_error(tmp_path, params):
     (tmp_path / "plain").write_text("")
     with pytest.raises(InputFileError, match=r"plain: cannot use as the simulation cache folder"):
         cache.cached_simulate(params, cache_dir=tmp_path / "plain", simulate=FakeSimulate())
+
+
+# --------------------------------------------------------------------------- size cap, LRU prune
+def _fill(tmp_path, params, seeds):
+    """Entries for ``seeds``, last used in that order (use times set, not slept for)."""
+    sim = FakeSimulate()
+    for i, s in enumerate(seeds):
+        p = parameters.override(params, seed=s)
+        cache.cached_simulate(p, cache_dir=tmp_path, simulate=sim)
+        t = 1e9 + 10 * i
+        os.utime(cache.cache_path(p, cache_dir=tmp_path), (t, t))
+        os.utime(cache.cache_path(p, cache_dir=tmp_path).with_suffix(".json"), (t, t))
+    return sim
+
+
+def test_parse_size():
+    assert cache.parse_size("2G") == 2 * 10**9 and cache.parse_size("500mb") == 5 * 10**8
+    assert cache.parse_size("1.5GiB") == int(1.5 * 2**30) and cache.parse_size("0") == 0
+    assert cache.parse_size(" 123 ") == 123
+    for bad in ("-1", "1x", "", "G", "1e3", "nan"):
+        with pytest.raises(ParameterError, match=r"--max-size = .*: must be a size in bytes >= 0"):
+            cache.parse_size(bad)
+
+
+def test_prune_removes_least_recently_used_first(tmp_path, params, monkeypatch):
+    monkeypatch.setenv(cache.SIZE_ENV_VAR, "0")                     # no cap while filling
+    _fill(tmp_path, params, [1, 2, 3])
+    es = cache.entries(tmp_path)
+    assert [e.key for e in es] == [cache.cache_path(parameters.override(params, seed=s), cache_dir=tmp_path).stem
+                                   for s in (1, 2, 3)]
+    one = es[0].size_bytes
+    assert cache.info(tmp_path)["size_bytes"] == sum(e.size_bytes for e in es) and cache.info(tmp_path)["entries"] == 3
+    # a hit makes seed 1 the most recently used: seed 2 goes first
+    sim = FakeSimulate()
+    cache.cached_simulate(parameters.override(params, seed=1), cache_dir=tmp_path, simulate=sim)
+    assert sim.calls == []
+    removed = cache.prune(2 * one + one // 2, cache_dir=tmp_path)
+    assert [e.key for e in removed] == [es[1].key]
+    assert {e.key for e in cache.entries(tmp_path)} == {es[0].key, es[2].key}
+    assert cache.prune(None, cache_dir=tmp_path) == []
+    assert len(cache.prune(0, cache_dir=tmp_path)) == 2 and cache.entries(tmp_path) == []
+
+
+def test_default_cap_applied_after_writes(tmp_path, params, monkeypatch):
+    monkeypatch.delenv(cache.SIZE_ENV_VAR, raising=False)
+    assert cache.max_size_bytes() == cache.DEFAULT_MAX_SIZE == 2 * 10**9
+    sim = FakeSimulate()
+    cache.cached_simulate(parameters.override(params, seed=1), cache_dir=tmp_path, simulate=sim)
+    one = cache.entries(tmp_path)[0].size_bytes
+    monkeypatch.setenv(cache.SIZE_ENV_VAR, str(2 * one))
+    for s in (2, 3, 4):
+        cache.cached_simulate(parameters.override(params, seed=s), cache_dir=tmp_path, simulate=sim)
+        assert cache.info(tmp_path)["size_bytes"] <= 2 * one
+    # the entry just written is kept even when it alone exceeds the cap
+    monkeypatch.setenv(cache.SIZE_ENV_VAR, "1")
+    rec = cache.cached_simulate(parameters.override(params, seed=5), cache_dir=tmp_path, simulate=sim)
+    assert [e.key for e in cache.entries(tmp_path)] == [cache.cache_path(
+        parameters.override(params, seed=5), cache_dir=tmp_path).stem] and rec.seed == 5
+    monkeypatch.setenv(cache.SIZE_ENV_VAR, "lots")
+    with pytest.raises(ParameterError, match=r"\$VBI_CACHE_MAX_SIZE = 'lots'"):
+        cache.max_size_bytes()
+
+
+def test_locked_entry_is_not_pruned(tmp_path, params, monkeypatch):
+    import fcntl
+    monkeypatch.setenv(cache.SIZE_ENV_VAR, "0")
+    _fill(tmp_path, params, [1, 2])
+    first = cache.entries(tmp_path)[0]
+    with open(first.npz.with_suffix(".lock"), "a") as f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        # the lock is per open file description: a second open in this process is refused like another process
+        removed = cache.prune(0, cache_dir=tmp_path)
+    assert [e.key for e in removed] != [] and first.key not in {e.key for e in removed}
+    assert first.npz.is_file()
+
+
+def test_cache_cli_info_and_prune(tmp_path, params, monkeypatch, capsys):
+    from vbi import cli
+    monkeypatch.setenv(cache.SIZE_ENV_VAR, "0")
+    _fill(tmp_path, params, [1, 2, 3])
+    assert cli.main(["cache", "info", "--dir", str(tmp_path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["entries"] == 3 and d["max_size_bytes"] is None and d["dir"] == str(tmp_path)
+    one = cache.entries(tmp_path)[0].size_bytes
+    assert cli.main(["cache", "prune", "--dir", str(tmp_path), "--max-size", str(one)]) == 0
+    out, err = capsys.readouterr()
+    assert "removed 2 entries" in err and "entries     1" in out
+    assert cli.main(["cache", "prune", "--dir", str(tmp_path), "--max-size", "-5"]) == 2
+    assert capsys.readouterr().err.startswith("vbi: error: --max-size = '-5'")
+    assert len(cache.entries(tmp_path)) == 1

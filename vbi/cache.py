@@ -16,6 +16,13 @@ Folder layout (``<dir>`` from :func:`cache_dir`)::
     <dir>/<key>.json   sidecar: key, version, code digest, parameter set, SHA-256 of the .npz
     <dir>/<key>.lock   advisory lock (POSIX) serialising processes that want the same key
 
+The cache is bounded: after every write, least recently used entries (a hit refreshes the
+sidecar's modification time) are removed until the folder holds at most
+:func:`max_size_bytes` (default :data:`DEFAULT_MAX_SIZE`, 2 GB; ``$VBI_CACHE_MAX_SIZE``, e.g.
+``500M`` or ``0`` for no limit).  ``vbi cache info`` and ``vbi cache prune [--max-size SIZE]``
+(:func:`info`, :func:`prune`) do the same by hand.  An entry another process holds the lock
+of is never removed.
+
 An entry is used only if the sidecar parses, names the same key/version/code digest, the
 .npz bytes hash to the sidecar's SHA-256 and :meth:`vbi.record.Record.load` accepts the
 file.  Anything else (corrupt, truncated, stale) is removed and recomputed.  Both files are
@@ -48,6 +55,11 @@ except ImportError:  # pragma: no cover
     fcntl = None
 
 ENV_VAR = "VBI_CACHE_DIR"
+SIZE_ENV_VAR = "VBI_CACHE_MAX_SIZE"
+#: Default cap of the cache folder, bytes (one full book build is ~0.5 GB).
+DEFAULT_MAX_SIZE = 2 * 10**9
+_UNITS = {"": 1, "B": 1, "K": 10**3, "KB": 10**3, "M": 10**6, "MB": 10**6, "G": 10**9, "GB": 10**9,
+          "T": 10**12, "TB": 10**12, "KIB": 2**10, "MIB": 2**20, "GIB": 2**30, "TIB": 2**40}
 _PACKAGE_DIR = Path(__file__).resolve().parent
 _CHUNK = 1 << 20
 
@@ -289,6 +301,8 @@ def cached_simulate(params: Parameters, traffic=None, profile=None, *,
     npz = directory / f"{key}.npz"
     with _locked(directory / f"{key}.lock"):
         if check_entry(npz, key, code) is None:
+            with contextlib.suppress(OSError):
+                os.utime(_sidecar(npz))  # last used: what prune keeps
             return Record.load(npz)
         _remove(npz)  # corrupt or stale (or absent): start clean
         kwargs: dict[str, Any] = {"progress": progress}
@@ -305,4 +319,106 @@ def cached_simulate(params: Parameters, traffic=None, profile=None, *,
             "params": to_dict(params),
         }
         _write_entry(npz, record, meta)
+    prune(max_size_bytes(), cache_dir=directory, keep=(key,))
     return record
+
+
+# --------------------------------------------------------------------------- size
+def parse_size(text: Any, what: str = "--max-size") -> int:
+    """A size such as ``2G``, ``500MB``, ``1.5GiB``, ``123456`` (bytes) as an int >= 0 (decimal
+    K/M/G/T, binary KiB/MiB/GiB/TiB)."""
+    import re
+    m = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?|\.[0-9]+)\s*([A-Za-z]*)\s*", str(text))
+    unit = m and m.group(2).upper()
+    if not m or unit not in _UNITS:
+        from .errors import ParameterError
+        raise ParameterError(f"{what} = {text!r}: must be a size in bytes >= 0, e.g. 2G, 500M, 1.5GiB or 0")
+    return int(float(m.group(1)) * _UNITS[unit])
+
+
+def max_size_bytes() -> int | None:
+    """The cap applied after each write, bytes: ``$VBI_CACHE_MAX_SIZE`` (``0``: None, no limit),
+    else :data:`DEFAULT_MAX_SIZE`."""
+    env = os.environ.get(SIZE_ENV_VAR)
+    size = DEFAULT_MAX_SIZE if env is None or not env.strip() else parse_size(env, f"${SIZE_ENV_VAR}")
+    return size or None
+
+
+@dataclasses.dataclass(frozen=True)
+class Entry:
+    """One cache entry: ``key``, its ``npz`` path, ``size_bytes`` (record + sidecar) and
+    ``last_used`` (POSIX time of the last write or hit)."""
+    key: str
+    npz: Path
+    size_bytes: int
+    last_used: float
+
+
+def entries(cache_dir: str | os.PathLike | None = None) -> list[Entry]:
+    """The entries of the cache folder, least recently used first (orphan records count too)."""
+    d = _dir(cache_dir)
+    out = []
+    for npz in d.glob("*.npz") if d.is_dir() else ():
+        size, used = 0, 0.0
+        for p in (npz, _sidecar(npz)):
+            with contextlib.suppress(OSError):
+                st = p.stat()
+                size, used = size + st.st_size, max(used, st.st_mtime)
+        out.append(Entry(npz.stem, npz, size, used))
+    return sorted(out, key=lambda e: (e.last_used, e.key))
+
+
+def info(cache_dir: str | os.PathLike | None = None) -> dict:
+    """Folder, number of entries, total size (bytes), the cap, oldest and newest use (POSIX time)."""
+    es = entries(cache_dir)
+    return {"dir": str(_dir(cache_dir)), "entries": len(es), "size_bytes": sum(e.size_bytes for e in es),
+            "max_size_bytes": max_size_bytes(), "max_size_variable": SIZE_ENV_VAR,
+            "oldest_use": es[0].last_used if es else None, "newest_use": es[-1].last_used if es else None}
+
+
+def _try_lock(path: Path):
+    """An open file holding an exclusive lock on ``path``, or None if another process holds it."""
+    if fcntl is None:  # pragma: no cover
+        return open(os.devnull)
+    f = open(path, "a")
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return None
+    return f
+
+
+def prune(max_size: int | None, *, cache_dir: str | os.PathLike | None = None, keep: tuple[str, ...] = ()) -> list[Entry]:
+    """Remove least recently used entries until the folder holds at most ``max_size`` bytes.
+
+    Parameters
+    ----------
+    max_size : int or None
+        Cap, bytes (0 empties the cache; None: no limit, nothing removed).
+    cache_dir : path, optional
+        The cache folder (:func:`cache_dir`).
+    keep : tuple of str
+        Keys never removed (the entry just written).
+
+    Returns
+    -------
+    list of Entry
+        The removed entries.  Entries locked by another process are skipped.
+    """
+    es = entries(cache_dir)
+    total = sum(e.size_bytes for e in es)
+    removed = []
+    for e in es:
+        if max_size is None or total <= max_size:
+            break
+        if e.key in keep:
+            continue
+        lock = _try_lock(e.npz.with_suffix(".lock"))
+        if lock is None:
+            continue
+        with lock:
+            _remove(e.npz)
+        total -= e.size_bytes
+        removed.append(e)
+    return removed

@@ -195,6 +195,40 @@ def _add_export_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ascii", action="store_true", help="UFF as ASCII 58 (12 digits) instead of binary 58b (exact)")
 
 
+# ----------------------------------------------------------------------------- cache
+def _cmd_cache(args) -> int:
+    """``vbi cache info`` / ``vbi cache prune [--max-size SIZE]``."""
+    import time
+    from . import cache
+    if args.action == "prune":
+        limit = cache.max_size_bytes() if args.max_size is None else cache.parse_size(args.max_size)
+        removed = cache.prune(limit, cache_dir=args.dir)
+        freed = sum(e.size_bytes for e in removed)
+        print(f"vbi cache: removed {len(removed)} entr{'y' if len(removed) == 1 else 'ies'} "
+              f"({freed / 1e6:.1f} MB), least recently used first", file=sys.stderr)
+    d = cache.info(args.dir)
+    if args.json:
+        json.dump(d, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0
+    cap = "none" if d["max_size_bytes"] is None else f"{d['max_size_bytes'] / 1e6:.1f} MB"
+
+    def when(t):
+        return "-" if t is None else time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(t))
+    print(f"folder      {d['dir']}\nentries     {d['entries']}\nsize        {d['size_bytes'] / 1e6:.1f} MB\n"
+          f"cap         {cap} (${d['max_size_variable']})\nleast used  {when(d['oldest_use'])}\n"
+          f"last used   {when(d['newest_use'])}")
+    return 0
+
+
+def _add_cache_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("action", choices=("info", "prune"), help="show the cache, or remove least recently used entries")
+    p.add_argument("--max-size", default=None, metavar="SIZE",
+                   help="prune to at most SIZE (e.g. 500M, 2G; 0 empties; default $VBI_CACHE_MAX_SIZE or 2G)")
+    p.add_argument("--dir", default=None, help="cache folder (default $VBI_CACHE_DIR, else <repo>/.cache/vbi)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
 # ----------------------------------------------------------------------------- parser
 class UsageError(VbiError):
     """A command line argparse rejects (unknown option, bad choice, missing argument)."""
@@ -249,6 +283,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=sweep.main)
     except ImportError:  # pragma: no cover
         pass
+    p = sub.add_parser("cache", help="size of the simulation cache; prune it (least recently used first)")
+    _add_cache_args(p)
+    p.set_defaults(func=_cmd_cache)
     from . import bench
     p = sub.add_parser("bench", help="measure the simulator and FDD speed and memory")
     bench.add_arguments(p)
