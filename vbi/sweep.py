@@ -3,6 +3,7 @@
 Usage::
 
     python -m vbi sweep GRID.yaml [--jobs N] [--out DIR] [--dry-run]
+                        [--scheduler tcp://HOST:PORT | local] [--force]
 
 The grid file's format and the protocol with the notebook: :mod:`vbi.sweep_grid`
 (``pydoc vbi.sweep_grid``).
@@ -12,20 +13,27 @@ Output (DIR)
 ``DIR/notebooks/<point-id>.ipynb``
     the executed notebook of each point (also on failure), in place when its run ends
 ``DIR/points/<point-id>.csv``
-    the table each notebook wrote
+    the table each notebook wrote (moved into place only when the point succeeded)
+``DIR/points/<point-id>.json``
+    the point's outcome and the digest of its inputs (:func:`vbi.provenance.point_digest`:
+    notebook, injected values, base file, vbi code): a rerun skips a point whose stored
+    outcome is ok with the same digest and whose table is there (``--force``: rerun all);
+    failed points are rerun
 ``DIR/results.csv``
     all successful points' rows: ``point_id``, one column per grid parameter (lists as
     JSON), then the notebook's columns (a notebook column named like a grid parameter is
     dropped; the grid value is what was injected)
 ``DIR/sweep.json``
-    the grid, and per point its values, status, time, error
+    the grid, the environment (:func:`vbi.provenance.environment`), and per point its
+    values, status, skipped, time, error
 
 Every file is written atomically (:mod:`vbi.files`).
 
 A point id is its 3-digit index plus the values of the parameters that vary, e.g.
 ``004-roughness_class=B_seed=2022``.  Points run in parallel (``--jobs``, default: the
-usable cores), each in its own process and kernel; with more than one job, BLAS/numba
-threads are limited to one per kernel unless the environment already sets them.  Progress
+usable cores), each in its own process and kernel, or on a dask cluster (``--scheduler``;
+:mod:`vbi.sweep_workers`); with more than one job, BLAS/numba threads are limited to one per
+kernel unless the environment already sets them.  Progress
 goes to stderr.  A failing point is reported by id; the others still run and are
 collected, and the exit status is 1.  A bad grid raises :class:`vbi.errors.InputFileError`
 (exit status 2 from the CLI) and nothing is written.
@@ -33,11 +41,9 @@ collected, and the exit status is 1.  A bad grid raises :class:`vbi.errors.Input
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import csv
 import io
 import json
-import multiprocessing
 import os
 import sys
 import time
@@ -46,12 +52,11 @@ from pathlib import Path
 from typing import Any
 
 from . import validate as v
-from .errors import InputFileError
-from .files import atomic_path, atomic_write
+from .files import atomic_write
+from .provenance import environment, point_digest
 # the grid and its points (GRID.yaml), which a sweep runs
 from .sweep_grid import Grid, Point, load_grid
-
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+from .sweep_workers import THREAD_VARS, check_scheduler, dask_client, n_workers, remove_parts, run_tasks
 
 
 @dataclass
@@ -69,6 +74,8 @@ class PointResult:
         Why the point failed ("" if ok).
     notebook, csv : str
         Paths of the executed notebook and of the point's results table.
+    skipped : bool
+        Up to date from an earlier run (same inputs and code digest): not rerun.
     """
     point: Point
     ok: bool
@@ -76,6 +83,7 @@ class PointResult:
     error: str = ""
     notebook: str = ""
     csv: str = ""
+    skipped: bool = False
 
 
 @dataclass
@@ -92,37 +100,9 @@ class SweepResult:
 
 
 # --------------------------------------------------------------------------- running
-def _execute_point(task: dict) -> dict:
-    """Run one point (in a worker process): papermill, then check the CSV was written."""
-    import papermill
-    from papermill.exceptions import PapermillExecutionError
-
-    for var in task.get("thread_vars", ()):
-        os.environ.setdefault(var, "1")
-    t0 = time.perf_counter()
-    csv_path = Path(task["parameters"]["results_csv"])
-    csv_path.unlink(missing_ok=True)  # a stale table must not pass for this run's
-    error = ""
-    engine_kwargs = {} if task["timeout_s"] is None else {"execution_timeout": task["timeout_s"]}
-    try:
-        # the executed notebook appears when the run ends (failed runs too: it shows the error)
-        with atomic_path(task["output"], missing_ok=True) as tmp:
-            try:
-                papermill.execute_notebook(task["notebook"], str(tmp), parameters=task["parameters"],
-                                           cwd=task["cwd"], progress_bar=False, log_output=False,
-                                           **engine_kwargs)
-                if not csv_path.is_file():
-                    error = "the notebook ran but did not write results_csv"
-            except PapermillExecutionError as exc:
-                error = f"{exc.ename}: {exc.evalue} (cell [{exc.exec_count}])"
-            except Exception as exc:  # kernel death, timeouts, I/O: report, do not stop the sweep
-                error = f"{type(exc).__name__}: {exc}".strip()
-    except InputFileError as exc:  # the executed notebook could not be stored
-        error = error or str(exc)
-    return {"error": error, "seconds": time.perf_counter() - t0}
-
-
-def _tasks(grid: Grid, out: Path, points: list[Point], jobs: int) -> list[dict]:
+def _tasks(grid: Grid, out: Path, points: list[Point], jobs: int, distributed: bool) -> list[dict]:
+    from .cache import cache_dir
+    env = {"VBI_CACHE_DIR": str(cache_dir().resolve())}  # every worker uses the same (shared) cache
     tasks = []
     for p in points:
         params = dict(grid.fixed)
@@ -136,9 +116,26 @@ def _tasks(grid: Grid, out: Path, points: list[Point], jobs: int) -> list[dict]:
             "cwd": str(grid.notebook.parent),
             "parameters": params,
             "timeout_s": grid.timeout_s,
-            "thread_vars": _THREAD_VARS if jobs > 1 else (),
+            "thread_vars": THREAD_VARS if jobs > 1 or distributed else (),
+            "env": env,
+            "digest": point_digest(grid.notebook, params, base=grid.base),
         })
     return tasks
+
+
+def _state_path(out: Path, point: Point) -> Path:
+    return out / "points" / f"{point.id}.json"
+
+
+def up_to_date(out: Path, point: Point, digest: str) -> dict | None:
+    """The stored outcome of ``point`` if it succeeded with these inputs (``digest``) and its
+    table is there, else None (never ran, failed, or its inputs or the code changed)."""
+    try:
+        state = json.loads(_state_path(out, point).read_text())
+    except (OSError, ValueError):
+        return None
+    ok = isinstance(state, dict) and state.get("ok") is True and state.get("digest") == digest
+    return state if ok and (out / "points" / f"{point.id}.csv").is_file() else None
 
 
 def usable_cores() -> int:
@@ -150,8 +147,8 @@ def usable_cores() -> int:
 
 
 def run(grid: Grid, out: str | os.PathLike | None = None, *, jobs: int | None = None,
-        log=None) -> SweepResult:
-    """Execute every point of ``grid`` and collect the results table.
+        log=None, scheduler: str | None = None, force: bool = False) -> SweepResult:
+    """Execute every point of ``grid`` (skipping up-to-date ones) and collect the results table.
 
     Parameters
     ----------
@@ -161,9 +158,14 @@ def run(grid: Grid, out: str | os.PathLike | None = None, *, jobs: int | None = 
         Output folder (default ``grid.out``); layout in the module docstring.
     jobs : int, optional
         Points run in parallel, each in a fresh process (default: :func:`usable_cores`,
-        at most the number of points).
+        at most the number of points); with ``scheduler="local"`` the number of workers.
     log : file, optional
         Where progress lines go (default ``sys.stderr``).
+    scheduler : str, optional
+        None: local process pool; ``"local"``: a dask LocalCluster; ``"tcp://HOST:PORT"``: an
+        existing dask cluster (:mod:`vbi.sweep_workers`).
+    force : bool
+        Rerun points that are up to date (:func:`up_to_date`).
 
     Returns
     -------
@@ -174,36 +176,44 @@ def run(grid: Grid, out: str | os.PathLike | None = None, *, jobs: int | None = 
     out = Path(out) if out is not None else grid.out
     points = grid.points()
     jobs = min(len(points), jobs or usable_cores())
+    with dask_client(scheduler, jobs) as client:  # connect before anything is written
+        return _run(grid, out, points, jobs, log, client, scheduler, force)
+
+
+def _run(grid: Grid, out: Path, points: list[Point], jobs: int, log, client, scheduler, force) -> SweepResult:
     (out / "notebooks").mkdir(parents=True, exist_ok=True)
     (out / "points").mkdir(parents=True, exist_ok=True)
-    tasks = _tasks(grid, out, points, jobs)
+    tasks = _tasks(grid, out, points, jobs, scheduler is not None)
     result = SweepResult(grid=grid, out=out)
     n = len(points)
-    print(f"vbi sweep: {n} point(s) of {grid.notebook.name} with {jobs} job(s) -> {out}", file=log, flush=True)
+    todo = []
+    for i, (p, t) in enumerate(zip(points, tasks)):
+        state = None if force else up_to_date(out, p, t["digest"])
+        if state is None:
+            todo.append(i)
+        else:
+            result.results.append(PointResult(point=p, ok=True, seconds=float(state.get("seconds") or 0.0),
+                                              notebook=t["output"], csv=t["parameters"]["results_csv"],
+                                              skipped=True))
+    where = f"dask {scheduler} ({n_workers(client)} workers)" if client else f"{jobs} job(s)"
+    print(f"vbi sweep: {n} point(s) of {grid.notebook.name}, {n - len(todo)} up to date, {len(todo)} to run "
+          f"with {where} -> {out}", file=log, flush=True)
 
-    def report(i: int, done: dict) -> None:
+    def report(k: int, done: dict) -> None:
+        i = todo[k]
         r = PointResult(point=points[i], ok=not done["error"], seconds=done["seconds"], error=done["error"],
                         notebook=tasks[i]["output"], csv=tasks[i]["parameters"]["results_csv"])
+        remove_parts(out / "points", r.point.id)
+        atomic_write(_state_path(out, r.point), json.dumps(
+            {"id": r.point.id, "ok": r.ok, "digest": tasks[i]["digest"], "error": r.error,
+             "seconds": None if r.seconds != r.seconds else round(r.seconds, 3)}, indent=1) + "\n")
         result.results.append(r)
         status = "ok" if r.ok else f"FAILED: {r.error} (see {r.notebook})"
         print(f"vbi sweep: [{len(result.results)}/{n}] {r.point.id} {status} ({r.seconds:.1f} s)",
               file=log, flush=True)
 
-    if jobs == 1:
-        for i, task in enumerate(tasks):
-            report(i, _execute_point(task))
-    else:
-        # spawn: fresh interpreters, no inherited threads or zmq state
-        ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(_execute_point, t): i for i, t in enumerate(tasks)}
-            for fut in cf.as_completed(futures):
-                i = futures[fut]
-                try:
-                    done = fut.result()
-                except Exception as exc:  # the worker process itself died
-                    done = {"error": f"{type(exc).__name__}: {exc}", "seconds": float("nan")}
-                report(i, done)
+    if todo:
+        run_tasks([tasks[i] for i in todo], report, jobs=min(jobs, len(todo)), client=client)
     result.results.sort(key=lambda r: r.point.index)
     _collect(result)
     return result
@@ -246,7 +256,8 @@ def _collect(result: SweepResult) -> None:
         "base": None if grid.base is None else str(grid.base),
         "fixed": grid.fixed,
         "grid": grid.grid,
-        "points": [{"id": r.point.id, "values": r.point.values, "ok": r.ok,
+        "environment": environment(),
+        "points": [{"id": r.point.id, "values": r.point.values, "ok": r.ok, "skipped": r.skipped,
                     "seconds": None if r.seconds != r.seconds else round(r.seconds, 3),
                     "error": r.error, "notebook": r.notebook} for r in result.results],
     }
@@ -262,6 +273,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="output folder (default: the grid's `out`, else <root>/sweeps/<grid stem>)")
     parser.add_argument("--dry-run", action="store_true", help="validate the grid, list its points, run nothing")
+    parser.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT|local",
+                        help="run the points on a dask.distributed cluster (local: a LocalCluster of --jobs "
+                             "workers on this machine); default: a local process pool")
+    parser.add_argument("--force", action="store_true",
+                        help="rerun every point (default: skip points whose stored results match their "
+                             "parameters and the code digest)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -279,12 +296,13 @@ def main(args: argparse.Namespace) -> int:
     """
     if args.jobs is not None:
         v.integer("--jobs", args.jobs, lo=1)
+    scheduler = check_scheduler(args.scheduler)
     grid = load_grid(args.grid)
     if args.dry_run:
         for p in grid.points():
             print(p.id, json.dumps(p.values))
         return 0
-    res = run(grid, args.out, jobs=args.jobs)
+    res = run(grid, args.out, jobs=args.jobs, scheduler=scheduler, force=args.force)
     ok = len(res.results) - len(res.failed)
     print(f"vbi sweep: {ok}/{len(res.results)} point(s) ok; results in {res.out / grid.results}",
           file=sys.stderr)
