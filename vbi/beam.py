@@ -242,13 +242,25 @@ def _props(bridge: Bridge):
     return EI, GAs, rhoA, rhoI
 
 
+def stiffness_factors(bridge: Bridge) -> np.ndarray:
+    """Damage factor of each element: the product of the ``bridge.damage`` zones' factors
+    over the zones that hold the element's centre (1 elsewhere), shape (n_elements,), -."""
+    ne, l = bridge.n_elements, bridge.element_length_m
+    f = np.ones(ne)
+    for zone in bridge.damage:
+        f[zone.holds((np.arange(ne) + 0.5) * l)] *= zone.stiffness_factor
+    return f
+
+
 def assemble(bridge: Bridge) -> tuple[np.ndarray, np.ndarray]:
     """Global mass and stiffness of the beam (Eq. 10's [m_b] and [k_b]).
 
     Parameters
     ----------
     bridge : Bridge
-        The beam (Table 1) and its mesh.
+        The beam (Table 1) and its mesh; a damaged element (:func:`stiffness_factors`)
+        has E I and G A_s times its factor f, so its stiffness is f times the intact one
+        and its mass (phi unchanged) the intact one.
 
     Returns
     -------
@@ -262,9 +274,9 @@ def assemble(bridge: Bridge) -> tuple[np.ndarray, np.ndarray]:
     n = 2 * (bridge.n_elements + 1)
     K = np.zeros((n, n))
     M = np.zeros((n, n))
-    for e in range(bridge.n_elements):
+    for e, f in enumerate(stiffness_factors(bridge)):
         s = slice(2 * e, 2 * e + 4)
-        K[s, s] += ke
+        K[s, s] += ke if f == 1.0 else element_stiffness(f * EI, f * GAs, l)
         M[s, s] += me
     return M, K
 

@@ -33,6 +33,43 @@ def _section(cls, d: Any, path: str, optional: tuple[str, ...] = (), skip: tuple
 
 # --------------------------------------------------------------------------- objects
 @dataclass(frozen=True)
+class DamageZone:
+    """A damaged stretch of the beam (one item of ``bridge.damage``).
+
+    Attributes
+    ----------
+    from_m, to_m : float
+        The zone, m from the left support (0 <= from_m < to_m <= L); every element whose
+        centre lies in [from_m, to_m] is damaged.
+    stiffness_factor : float
+        Multiplier of E I and G A_s of those elements (0 < f <= 1; zones that overlap multiply).
+    """
+    from_m: float
+    to_m: float
+    stiffness_factor: float
+
+    def holds(self, centres_m) -> "np.ndarray":
+        """Which of the element centres ``centres_m`` (m) lie in [from_m, to_m] (bool array;
+        a centre within 1e-9 m of an end counts as inside)."""
+        import numpy as np
+        c = np.asarray(centres_m, float)
+        return (c >= self.from_m - 1e-9) & (c <= self.to_m + 1e-9)
+
+    @classmethod
+    def from_dict(cls, d: Any, length_m: float, n_elements: int, path: str) -> "DamageZone":
+        """Validate one zone on a span ``length_m`` (m) of ``n_elements`` elements."""
+        d, p = _section(cls, d, path)
+        a = v.number(p("from_m"), d["from_m"], lo=0.0, hi=length_m, hi_open=True)
+        b = v.number(p("to_m"), d["to_m"], lo=a, hi=length_m, lo_open=True)
+        zone = cls(a, b, v.number(p("stiffness_factor"), d["stiffness_factor"], lo=0.0, hi=1.0, lo_open=True))
+        le = length_m / n_elements
+        if not zone.holds([(k + 0.5) * le for k in range(n_elements)]).any():
+            v.fail(path, [a, b], f"a zone [from_m, to_m] that holds the centre of an element "
+                                 f"(elements are {le:g} m long, centres at {le / 2:g} + k {le:g} m)")
+        return zone
+
+
+@dataclass(frozen=True)
 class Bridge:
     """Simply supported Timoshenko beam (Table 1 of the paper; ``bridge:`` in the file).
 
@@ -63,6 +100,9 @@ class Bridge:
     contact_shape_functions : str
         ``"hermite"`` (the cubic functions of Eq. 7) or ``"interdependent"`` (the
         Timoshenko element's own); optional in the file, default ``"hermite"``.
+    damage : tuple of DamageZone
+        Zones of reduced stiffness (:func:`vbi.beam.stiffness_factors`); optional in the
+        file, default none.
     """
     length_m: float
     second_moment_m4: float
@@ -76,6 +116,7 @@ class Bridge:
     damping_ratio: float
     damping_modes: tuple[int, int]
     contact_shape_functions: str = "hermite"
+    damage: tuple[DamageZone, ...] = ()
 
     @property
     def shear_modulus_pa(self) -> float:
@@ -96,7 +137,7 @@ class Bridge:
     def from_dict(cls, d: Any, path: str = "bridge") -> "Bridge":
         """Validate the ``bridge`` section (raises :class:`~vbi.errors.ParameterError`)."""
         # contact_shape_functions is optional: older files predate it (default Eq. 7)
-        d, p = _section(cls, d, path, optional=("contact_shape_functions",))
+        d, p = _section(cls, d, path, optional=("contact_shape_functions", "damage"))
         modes = v.pair(p("damping_modes"), d["damping_modes"], integer_items=True, lo=1, order="any",
                        what="a pair of mode numbers [i, j]")
         if modes[0] == modes[1]:
@@ -116,7 +157,18 @@ class Bridge:
             damping_modes=(min(modes), max(modes)),
             contact_shape_functions=v.choice(p("contact_shape_functions"),
                                              d.get("contact_shape_functions", "hermite"), CONTACT_SHAPE_FUNCTIONS),
+            damage=_damage(d, p),
         )
+
+
+def _damage(d: Mapping, p) -> tuple[DamageZone, ...]:
+    """The zones of ``bridge.damage`` (absent or null: none), on the checked span and mesh."""
+    zones = d.get("damage") or []
+    zp = p("damage")
+    L = v.positive(p("length_m"), d["length_m"])
+    ne = v.integer(p("n_elements"), d["n_elements"], lo=2, hi=2000)
+    items = v.sequence(zp, zones, what="a list of zones {from_m, to_m, stiffness_factor}")
+    return tuple(DamageZone.from_dict(z, L, ne, v.join(zp, i)) for i, z in enumerate(items))
 
 
 @dataclass(frozen=True)
@@ -405,3 +457,32 @@ class RecordSettings:
         d, p = _section(cls, d, path)
         x = d["bridge_x_m"]
         return cls(None if x is None else v.numbers(p("bridge_x_m"), x, what="null or a list of positions (m)"))
+
+
+@dataclass(frozen=True)
+class DriveBy:
+    """The instrumented vehicle driving across the bridge (``drive_by:``, optional; absent or
+    null: no drive-by).  Each crossing is one vehicle with the ``instrumented`` section's
+    body mass, suspension and wheel mass, on the road from the start of the approach.
+
+    Attributes
+    ----------
+    speed_m_s : float
+        Constant speed, m/s (0 < v <= 60).
+    entry_times_s : tuple of float
+        Time each crossing starts at the start of the approach road, s (>= 0, at least one,
+        ascending).
+    """
+    speed_m_s: float
+    entry_times_s: tuple[float, ...]
+
+    @classmethod
+    def from_dict(cls, d: Any, path: str = "drive_by") -> "DriveBy":
+        """Validate the ``drive_by`` section."""
+        d, p = _section(cls, d, path)
+        t = v.numbers(p("entry_times_s"), d["entry_times_s"], min_length=1, lo=0.0,
+                      what="a non-empty list of times (s)")
+        if any(b < a for a, b in zip(t, t[1:])):
+            v.fail(p("entry_times_s"), list(t), "ascending times (s)")
+        return cls(speed_m_s=v.number(p("speed_m_s"), d["speed_m_s"], lo=0.0, hi=60.0, lo_open=True),
+                   entry_times_s=t)

@@ -25,8 +25,8 @@ from .errors import ParameterError
 # read_yaml / yaml_load live in vbi.files; imported here for load() and parse_assignment()
 from .files import read_yaml, yaml_load
 # the sections' classes are used (and imported by other modules) from here
-from .parameter_sections import (CONTACT_SHAPE_FUNCTIONS, ISO_CLASSES, Bridge, Instrumented,  # noqa: F401
-                                 Integration, RecordSettings, Road, RoughnessSettings, TrafficSettings,
+from .parameter_sections import (CONTACT_SHAPE_FUNCTIONS, ISO_CLASSES, Bridge, DamageZone,  # noqa: F401
+                                 DriveBy, Instrumented, Integration, RecordSettings, Road, RoughnessSettings, TrafficSettings,
                                  VehicleClass)
 
 
@@ -45,6 +45,8 @@ class Parameters:
     record : RecordSettings
     seed : int
         Seed of the traffic and roughness draws (0 to 2^32 - 1).
+    drive_by : DriveBy or None
+        The instrumented vehicle crossing the bridge; None (the default): none.
     source : str
         The file the set was read from ("" if built in code); not compared.
     """
@@ -56,6 +58,7 @@ class Parameters:
     integration: Integration
     record: RecordSettings
     seed: int
+    drive_by: DriveBy | None = None
     source: str = field(default="", compare=False)
 
     @property
@@ -74,7 +77,7 @@ class Parameters:
         """
         # "vbi_version" is written into records next to the parameters; it is not a parameter
         d = v.mapping("", d, ("bridge", "instrumented", "traffic", "road", "roughness", "integration", "record",
-                              "seed"), optional=("vbi_version",))
+                              "seed"), optional=("vbi_version", "drive_by"))
         bridge = Bridge.from_dict(d["bridge"])
         params = cls(
             bridge=bridge,
@@ -85,6 +88,7 @@ class Parameters:
             integration=Integration.from_dict(d["integration"]),
             record=RecordSettings.from_dict(d["record"]),
             seed=v.integer("seed", d["seed"], lo=0, hi=2**32 - 1),
+            drive_by=None if d.get("drive_by") is None else DriveBy.from_dict(d["drive_by"]),
             source=source,
         )
         params._check_consistency()
@@ -156,6 +160,10 @@ def paper(**overrides: Any) -> Parameters:
     return load(default_path(), {k.replace("__", "."): v for k, v in overrides.items()})
 
 
+# optional keys an override may add although the file leaves them out
+_OPTIONAL_KEYS = ("bridge.damage", "bridge.contact_shape_functions", "drive_by")
+
+
 def _apply(data: Mapping, overrides: Mapping[str, Any]) -> dict:
     out = json.loads(json.dumps(data))  # deep copy of plain data
     for key, value in overrides.items():
@@ -165,7 +173,7 @@ def _apply(data: Mapping, overrides: Mapping[str, Any]) -> dict:
             if not isinstance(node, dict) or part not in node:
                 raise ParameterError(f"--set {key}: unknown key {'.'.join(parts[:i + 1])!r}")
             node = node[part]
-        if not isinstance(node, dict) or parts[-1] not in node:
+        if not isinstance(node, dict) or (parts[-1] not in node and key not in _OPTIONAL_KEYS):
             raise ParameterError(f"--set {key}: unknown key {key!r}")
         node[parts[-1]] = value
     return out
@@ -250,6 +258,10 @@ def to_dict(params: Parameters) -> dict:
     :meth:`Parameters.from_dict`."""
     b = dataclasses.asdict(params.bridge)
     b["damping_modes"] = list(b["damping_modes"])
+    # optional keys only when used: the plain data (and digests) of older sets stay the same
+    b["damage"] = [dataclasses.asdict(z) for z in params.bridge.damage]
+    if not b["damage"]:
+        del b["damage"]
     inst = dataclasses.asdict(params.instrumented)
     inst["positions_m"] = list(inst["positions_m"])
     classes = {}
@@ -260,7 +272,7 @@ def to_dict(params: Parameters) -> dict:
     rough = dataclasses.asdict(params.roughness)
     rough["class_levels_m3"] = dict(params.roughness.class_levels_m3)
     rec = params.record.bridge_x_m
-    return {
+    out = {
         "bridge": b,
         "instrumented": inst,
         "traffic": {"n_vehicles": params.traffic.n_vehicles, "classes": classes},
@@ -270,6 +282,10 @@ def to_dict(params: Parameters) -> dict:
         "record": {"bridge_x_m": None if rec is None else list(rec)},
         "seed": params.seed,
     }
+    if params.drive_by is not None:
+        out["drive_by"] = {"speed_m_s": params.drive_by.speed_m_s,
+                           "entry_times_s": list(params.drive_by.entry_times_s)}
+    return out
 
 
 def to_json(params: Parameters, version: str | None = None) -> str:
