@@ -14,15 +14,13 @@ with ``t_a = t_n + (1-af) dt``, ``g = 1/2 - am + af``, ``b = (1 - am + af)^2 / 4
 ``am = af = 1/2`` gives g = 1/2, b = 1/4).  Contact positions, convective terms and
 roughness are evaluated at ``t_a``.
 
-Each step solves for the new bridge accelerations with the constant part of the
-effective matrix (banded beam + parked vehicles), factored once by a twisted LU
+Each step solves for the new bridge accelerations with the constant part of the effective
+matrix (banded beam + parked vehicles), factored once by a twisted LU
 (:func:`vbi.kernel_data.band_factor`: each sweep is two independent chains the processor
-overlaps).  A vehicle on the bridge adds a rank-one block ``{N} {u}^T`` on one element's
-4 DOFs once its body DOF is condensed out; the Woodbury identity accounts for these
-with the precomputed inverse columns of the element's DOFs and an m x m system (m
-vehicles on the bridge).  Vehicles on the rigid approach and exit roads are single-DOF
-systems integrated with the same scheme.
-"""
+overlaps).  A vehicle on the bridge adds a rank-one block ``{N} {u}^T`` on one element's 4
+DOFs once its body DOF is condensed out; the Woodbury identity accounts for these with the
+precomputed inverse columns of the element's DOFs and an m x m system (m vehicles on the
+bridge).  Vehicles on the rigid roads are single-DOF systems, same scheme."""
 from __future__ import annotations
 
 import numpy as np
@@ -33,22 +31,9 @@ W = 2 * P + 1  # band width
 
 
 def numerical_frequency(f_hz, dt_s: float, alpha_m: float = 0.5, alpha_f: float = 0.5) -> np.ndarray:
-    """Frequency at which the scheme integrates an undamped mode.
+    """Frequency (Hz) at which the scheme integrates undamped modes of ``f_hz`` (Hz) with the
+    step ``dt_s`` (s) and the weights ``alpha_m``, ``alpha_f``, as an array.
 
-    Parameters
-    ----------
-    f_hz, dt_s : array_like, float
-        Exact frequencies (Hz) and the time step (s).
-    alpha_m, alpha_f : float
-        Generalized-alpha weights.
-
-    Returns
-    -------
-    ndarray
-        Numerical frequencies, Hz.
-
-    Notes
-    -----
     From the eigenvalues ``exp(+-i w_num dt)`` of the scheme's amplification matrix for
     ``a + w^2 d = 0``.  For ``alpha_m = alpha_f`` (gamma = 1/2, beta = 1/4) this is the
     trapezoidal rule's ``arctan(pi f dt) / (pi dt)``: periods lengthen by ~(2 pi f dt)^2 / 12.
@@ -310,6 +295,20 @@ def _woodbury(n_on, on, me, mN, mu, inverse, x, C):
             x[i] -= w0 * g0[i] + w1 * g1[i] + w2 * g2[i] + w3 * g3[i]
 
 
+@njit(cache=True)
+def _body_acceleration(x, eta, q, qd, mv, kv, cv, L, ne, phi, d, v, rp, work):
+    """A moving body's acceleration by Eq. 1 at its contact x (m): speed eta, body state q, q',
+    m_v, k_v, c_v; the wheel on the bridge (DOFs d, v) or on the road."""
+    qw = qwd = 0.0
+    if 0.0 <= x <= L:
+        N, dN, b0 = work[0], work[1], 2 * contact(x, L, ne, work[0], work[1], work[2], phi)
+        for i in range(4):
+            qw += N[i] * d[b0 + i]
+            qwd += N[i] * v[b0 + i] + eta * dN[i] * d[b0 + i]   # convective: d/dt w(x(t), t)
+    r, rs = road(x, rp.x0, rp.dx, rp.elevation, rp.slope)
+    return (cv * (qwd + eta * rs - qd) + kv * (qw + r - q)) / mv
+
+
 # ----------------------------------------------------------------------------- the kernel
 @njit(cache=True)
 def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, state, record):
@@ -335,16 +334,15 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
 
     Notes
     -----
-    The coupled system (18)-(32), vehicles' body DOFs condensed out of each step's
-    linear system.  Everything that changes is updated in place, so a run can be split
-    into chunks (for a progress bar) with identical results.
+    The coupled system (18)-(32), vehicles' body DOFs condensed out of each step's linear
+    system.  Everything changing is updated in place: a run split into chunks gives the same.
 
     What is recorded.  With ``am = af = 1/2`` the scheme is non-dissipative and its
     acceleration variable carries an undamped alternating component, ``a_n ~ (-1)^n``,
-    which cancels exactly in the velocity and displacement updates but which every
-    change of the moving-load pattern excites again.  So the record never uses the raw
-    acceleration of the beam: the instrumented bodies' acceleration is their own
-    equation of motion (Eq. 1) at ``t_{n+1}`` from the computed displacements and
+    which cancels in the velocity and displacement updates but which every change of the
+    moving-load pattern excites again.  So the record never uses the raw acceleration: the
+    instrumented bodies' (parked, and the drive-by ones among the moving vehicles) is their
+    own equation of motion (Eq. 1) at ``t_{n+1}`` from the computed displacements and
     velocities; the bridge acceleration at ``t_n`` is ``(v_{n+1} - v_{n-1}) / (2 dt)``,
     the mean of two steps' mean accelerations ``(1-g) a_n + g a_{n+1}`` (second order,
     the alternating component cancels), so the kernel runs one step beyond the record.
@@ -359,6 +357,7 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
     d, v, a = state.displacement, state.velocity, state.acceleration
     pt_e, pt_N = record.point_element, record.point_shape
     n = d.shape[0]
+    n_track = record.moving_acc.shape[1]
     npk = pstate.shape[0]
     nveh = moving.entry_time.shape[0]
     nm = max(nveh, 1)
@@ -375,7 +374,7 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
         pS[ip], ph[ip] = vehicle_block(parked.shape[ip], parked.shape_slope[ip], parked.shape_curvature[ip], 0.0,
                                        parked.body_mass[ip], parked.stiffness[ip], parked.damping[ip],
                                        parked.wheel_mass[ip], scheme, pz[ip], mu[0])
-    mS, mr = np.empty(nm), np.empty(nm)
+    mS, mr, scratch = np.empty(nm), np.empty(nm), np.empty((3, 4))
     me, on = np.empty(nm, np.int64), np.empty(nm, np.int64)
     C = np.empty((4, 5))         # Woodbury workspace, grown if more are on the bridge
     for k in range(k0, k1):
@@ -440,8 +439,7 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
             mr[ii] = rq
         for i in range(bridge.fixed_dofs.shape[0]):
             res[bridge.fixed_dofs[i]] = 0.0
-        # the new bridge accelerations: the constant part's solution, then the correction
-        # for the vehicles on the bridge
+        # the new bridge accelerations: the constant part's solution, then the Woodbury correction
         band_solve_padded(bridge.effective_factor, bridge.middle_inverse, resp)
         if n_on > 0:
             if n_on > C.shape[0]:
@@ -485,6 +483,11 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
                 for i in range(4):
                     s += mz[ii, i] * a[b0 + i]
             _advance(vstate, j, s / mS[ii], dt, gam, bet)
+            if n_track > 0 and record.moving_column[j] >= 0:   # a drive-by vehicle: as the parked
+                x1 = x_start + moving.speed[j] * (tn + dt - moving.entry_time[j])
+                record.moving_acc[k + 1, record.moving_column[j]] = _body_acceleration(
+                    x1, moving.speed[j], vstate[j, 0], vstate[j, 1], moving.body_mass[j], moving.stiffness[j],
+                    moving.damping[j], L, ne, phic, d, v, road_profile, scratch)
             if x_start + moving.speed[j] * (tn + dt - moving.entry_time[j]) <= moving.x_end:
                 active[kept] = j
                 kept += 1

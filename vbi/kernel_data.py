@@ -200,12 +200,20 @@ class RecordBuffers(NamedTuple):
         Parked bodies' accelerations, m/s^2.
     bridge_disp, bridge_acc : ndarray, shape (n_samples + 1, n_points)
         Deflection (m) and acceleration (m/s^2) at the points.
+    moving_column : ndarray of int64, shape (n_moving,) or (0,)
+        Column of ``moving_acc`` of each moving vehicle (-1: not recorded); empty when no
+        moving vehicle is recorded.
+    moving_acc : ndarray, shape (n_samples + 1, n_recorded)
+        Bodies' accelerations of the recorded moving vehicles (drive-by), m/s^2 (zero
+        before entry and after exit).
     """
     point_element: np.ndarray
     point_shape: np.ndarray
     vehicle_acc: np.ndarray
     bridge_disp: np.ndarray
     bridge_acc: np.ndarray
+    moving_column: np.ndarray
+    moving_acc: np.ndarray
 
 
 def coefficients(alpha_m: float, alpha_f: float, dt: float) -> Scheme:

@@ -11,6 +11,9 @@ Keys of RUN.npz (all SI):
 ``seed``          the traffic/roughness seed
 ``params``        the full parameter set as JSON, with the key ``vbi_version``
 ``version``       the vbi version that wrote the record
+``driveby_acc``   only with ``drive_by``: (samples, n_crossings) body acceleration of each
+                  drive-by crossing, m/s^2 (zero before its entry and after its exit)
+``driveby_x``     only with ``drive_by``: (samples, n_crossings) its position, m (NaN off the road)
 
 Sample ``k`` is at time ``k / fs``; sample 0 is the static equilibrium under the parked vehicles.
 """
@@ -29,6 +32,7 @@ from .errors import InputFileError, ParameterError
 from .files import atomic_path
 
 _KEYS = ("fs", "vehicle_acc", "sensor_x", "bridge_acc", "bridge_disp", "bridge_x", "seed", "params", "version")
+_OPTIONAL = ("driveby_acc", "driveby_x")   # written only when present (drive_by)
 
 
 @dataclass
@@ -55,6 +59,9 @@ class Record:
         The full parameter set as JSON (:func:`vbi.parameters.to_json`, with ``vbi_version``).
     version : str
         The vbi version that wrote the record.
+    driveby_acc, driveby_x : numpy.ndarray or None
+        (samples, n_crossings) body acceleration (m/s^2) and position (m, NaN off the road)
+        of the drive-by crossings; None without ``drive_by``.
 
     Notes
     -----
@@ -70,6 +77,8 @@ class Record:
     seed: int
     params: str
     version: str
+    driveby_acc: np.ndarray | None = None
+    driveby_x: np.ndarray | None = None
 
     @property
     def n_samples(self) -> int:
@@ -117,7 +126,8 @@ class Record:
         with atomic_path(path) as tmp:
             np.savez(tmp, fs=np.float64(self.fs), vehicle_acc=self.vehicle_acc, sensor_x=self.sensor_x,
                      bridge_acc=self.bridge_acc, bridge_disp=self.bridge_disp, bridge_x=self.bridge_x,
-                     seed=np.int64(self.seed), params=np.str_(self.params), version=np.str_(self.version))
+                     seed=np.int64(self.seed), params=np.str_(self.params), version=np.str_(self.version),
+                     **{k: getattr(self, k) for k in _OPTIONAL if getattr(self, k) is not None})
         return path
 
     @classmethod
@@ -153,7 +163,7 @@ class Record:
                 missing = [k for k in _KEYS if k not in z.files]
                 if missing:
                     raise InputFileError(f"{path}: not a vbi record (missing {', '.join(missing)})")
-                data = {k: z[k] for k in _KEYS}
+                data = {k: z[k] for k in _KEYS + _OPTIONAL if k in z.files}
         except InputFileError:
             raise
         except Exception as exc:  # zip/format errors, unreadable file
@@ -191,6 +201,12 @@ def _checked(where: str, z: dict) -> dict:
     n = out["vehicle_acc"].shape[0]
     shapes = {"vehicle_acc": (n, out["sensor_x"].size),
               "bridge_acc": (n, out["bridge_x"].size), "bridge_disp": (n, out["bridge_x"].size)}
+    if any(k in z for k in _OPTIONAL):
+        if not all(k in z for k in _OPTIONAL):
+            raise InputFileError(f"{where}: not a vbi record (give both or none of {', '.join(_OPTIONAL)})")
+        for k in _OPTIONAL:
+            out[k] = numeric(k, 2, "samples x crossings")
+        shapes.update({k: (n, out["driveby_acc"].shape[1]) for k in _OPTIONAL})
     for k, want in shapes.items():
         if out[k].shape != want:
             raise InputFileError(f"{key(k)} has shape {out[k].shape}: must be {want} "

@@ -117,13 +117,65 @@ def n_samples(params: Parameters, traffic, duration_s: float | None = None) -> i
     """
     dur = duration_s if duration_s is not None else params.integration.duration_s
     if dur is None:
-        if len(traffic) == 0:
+        entry, speed = _entries(params, traffic)
+        if len(entry) == 0:
             raise ParameterError("integration.duration_s = null: with no traffic the duration must be given")
         x0, x1 = road_extent(params)
-        dur = float(np.max(np.asarray(traffic.entry_time_s) + (x1 - x0) / np.asarray(traffic.speed_m_s)))
+        dur = float(np.max(entry + (x1 - x0) / speed))
     if not (dur > 0 and math.isfinite(dur)):
         raise ParameterError(f"duration_s = {dur!r}: must be a number > 0")
     return int(math.ceil(dur / params.integration.dt_s - 1e-9)) + 1
+
+
+def _entries(params: Parameters, traffic) -> tuple[np.ndarray, np.ndarray]:
+    """Entry times (s) and speeds (m/s) of the traffic, then of the drive-by crossings."""
+    entry, speed = np.asarray(traffic.entry_time_s, float), np.asarray(traffic.speed_m_s, float)
+    db = params.drive_by
+    if db is None:
+        return entry, speed
+    return (np.concatenate([entry, db.entry_times_s]),
+            np.concatenate([speed, np.full(len(db.entry_times_s), db.speed_m_s)]))
+
+
+def moving_vehicles(params: Parameters, traffic) -> tuple[kernel_data.MovingVehicles, np.ndarray]:
+    """Kernel data of the moving vehicles: the traffic and the drive-by crossings.
+
+    Parameters
+    ----------
+    params : Parameters
+        Its ``drive_by`` crossings (None: none) are vehicles with the ``instrumented``
+        section's body mass, suspension and wheel mass.
+    traffic : vbi.traffic.Traffic
+        The random traffic.
+
+    Returns
+    -------
+    moving : vbi.kernel_data.MovingVehicles
+        All of them, by entry time (a crossing after the traffic vehicles entering with it).
+    column : ndarray of int64
+        Each moving vehicle's crossing number (-1: traffic); empty without ``drive_by``.
+    """
+    x0, x1 = road_extent(params)
+    cols = [traffic.entry_time_s, traffic.speed_m_s, traffic.body_mass_kg, traffic.stiffness_n_m,
+            traffic.damping_n_s_m, traffic.wheel_mass_kg]
+    if params.drive_by is None:
+        return kernel_data.moving_vehicles(*cols, x0, x1), np.zeros(0, np.int64)
+    ins, n, k = params.instrumented, len(traffic), len(params.drive_by.entry_times_s)
+    entry, speed = _entries(params, traffic)
+    order = np.argsort(entry, kind="stable")
+    props = [np.concatenate([np.asarray(c, float), np.full(k, float(x))])[order] for c, x in
+             zip(cols[2:], (ins.body_mass_kg, ins.stiffness_n_m, ins.damping_n_s_m, ins.wheel_mass_kg))]
+    column = np.where(order >= n, order - n, -1).astype(np.int64)
+    return kernel_data.moving_vehicles(entry[order], speed[order], *props, x0, x1), column
+
+
+def driveby_positions(params: Parameters, ns: int) -> np.ndarray:
+    """Where each drive-by crossing is at each sample, m (NaN off the road), shape (ns, k)."""
+    db = params.drive_by
+    x0, x1 = road_extent(params)
+    t = np.arange(ns)[:, None] * params.integration.dt_s
+    x = x0 + db.speed_m_s * (t - np.asarray(db.entry_times_s)[None, :])
+    return np.where((x >= x0) & (x <= x1), x, np.nan)
 
 
 def check_time_step(params: Parameters) -> None:
@@ -307,7 +359,8 @@ def _check_profile(params: Parameters, profile) -> None:
                              f"from {x0:g} to {x1:g} m (approach + bridge + exit)")
 
 
-def _record_buffers(params: Parameters, ns: int, n_parked: int, d0: np.ndarray) -> kernel_data.RecordBuffers:
+def _record_buffers(params: Parameters, ns: int, n_parked: int, d0: np.ndarray,
+                    column: np.ndarray) -> kernel_data.RecordBuffers:
     br = params.bridge
     pts = np.asarray(params.bridge_x_m, float)
     pt_e = np.empty(len(pts), np.int64)
@@ -316,8 +369,9 @@ def _record_buffers(params: Parameters, ns: int, n_parked: int, d0: np.ndarray) 
         pt_e[i], xi = beam.locate(x, br.length_m, br.n_elements)
         pt_N[i] = beam.shape_functions(xi, br.element_length_m, beam.contact_phi(br))[0]
     # one row beyond the record: the bridge acceleration at t_k is centred on it
+    n_db = 0 if params.drive_by is None else len(params.drive_by.entry_times_s)
     rec = kernel_data.RecordBuffers(pt_e, pt_N, np.zeros((ns + 1, n_parked)), np.zeros((ns + 1, len(pts))),
-                                    np.zeros((ns + 1, len(pts))))
+                                    np.zeros((ns + 1, len(pts))), column, np.zeros((ns + 1, n_db)))
     rec.bridge_disp[0] = [pt_N[i] @ d0[2 * pt_e[i]:2 * pt_e[i] + 4] for i in range(len(pts))]
     return rec
 
@@ -358,14 +412,12 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
     _check_profile(params, profile)
     ns = n_samples(params, traffic, duration_s)
     model = build_model(params, profile)
-    moving = kernel_data.moving_vehicles(traffic.entry_time_s, traffic.speed_m_s, traffic.body_mass_kg,
-                                         traffic.stiffness_n_m, traffic.damping_n_s_m, traffic.wheel_mass_kg,
-                                         *road_extent(params))
+    moving, column = moving_vehicles(params, traffic)
     # the run advances copies of the model's states: the model stays reusable
     parked = model.parked._replace(state=model.parked.state.copy())
     d0 = model.static_displacement
     state = kernel_data.BridgeState(d0.copy(), np.zeros_like(d0), np.zeros_like(d0))
-    out = _record_buffers(params, ns, parked.position.shape[0], d0)
+    out = _record_buffers(params, ns, parked.position.shape[0], d0, column)
     bar = _progress(ns, progress)
     k = 0
     while k < ns:
@@ -381,7 +433,9 @@ def simulate(params: Parameters, traffic=None, profile=None, *, duration_s: floa
                   sensor_x=np.asarray(params.instrumented.positions_m, float),
                   bridge_acc=out.bridge_acc[:ns], bridge_disp=out.bridge_disp[:ns],
                   bridge_x=np.asarray(params.bridge_x_m, float), seed=params.seed,
-                  params=to_json(params, __version__), version=__version__)
+                  params=to_json(params, __version__), version=__version__,
+                  **({} if params.drive_by is None else
+                     {"driveby_acc": out.moving_acc[:ns], "driveby_x": driveby_positions(params, ns)}))
 
 
 def _progress(total: int, enabled: bool):
