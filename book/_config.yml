@@ -28,6 +28,7 @@ bibtex_bibfiles:
   - references.bib
 
 html:
+  favicon: _static/favicon.svg   # a browser asks for one: no 404 in the console
   use_edit_page_button: false
   use_repository_button: false
   use_issues_button: false
@@ -56,6 +57,11 @@ latex:
     targetname: vbi-oma.tex
 
 sphinx:
+  # merge the options below into jupyter-book's (html_theme_options keeps its own keys)
+  recursive_update: true
+  # _ext/vbi_book.py: every script once per page (no console errors from duplicates)
+  local_extensions:
+    vbi_book: _ext/
   # api.md: the API reference, generated from the package's (numpydoc) docstrings
   extra_extensions:
     - sphinx.ext.autodoc
@@ -71,3 +77,13 @@ sphinx:
     bibtex_reference_style: author_year
     html_show_copyright: false
     nb_merge_streams: true
+    # one search box: the sidebar's (the theme's header bar would add a second one)
+    html_theme_options:
+      navbar_persistent: []
+    html_context:
+      default_mode: auto    # unset, the theme logs "Got invalid theme mode" on a first visit
+    # book/_static/vbi.css: tables of vbi.report, wrapped code; figures as SVG
+    html_css_files:
+      - vbi.css
+    nb_mime_priority_overrides:
+      - ["html", "image/svg+xml", 0]
