@@ -65,3 +65,29 @@ matching:                       # presentation only: detection never uses the re
   relative_tolerance: 0.05      # a detected peak is "Mode n" if |f - f_n| <= 5 % f_n (the integrator's
                                 #   period elongation lowers mode III by 1.3 % at dt = 2 ms; the
                                 #   parked wheels by 0.02 %: book, chapter 4)
+
+# Enhanced FDD (vbi.oma.efdd): damping of each detected peak from its SDOF bell (Notes of the module).
+efdd:
+  # Own line spacing: the decay fit must reach |r| = 0.2 within the usable lags (0.244 N for Hann),
+  # i.e. resolution <= 0.95 zeta f; 0.06 Hz fails this for mode I (zeta f = 0.041 Hz). 0.02 Hz
+  # (N = 50 s) holds for mode I down to zeta = 0.54 %. One extra FDD per noise level.
+  resolution_hz: 0.02
+  mac_threshold: 0.8            # bell: lines whose u1 has MAC >= 0.8 with the peak's (Brincker et al. 2001)
+  min_level: 0.01               # ... and s1 >= 1 % of the peak (+-10 half-power half-widths of a Lorentzian)
+  amplitude_range: [0.9, 0.2]   # extrema fitted: from |r| <= 0.9 to the last before |r| < 0.2
+  correct_window: true          # divide the correlation by the Hann lag window (removes its damping bias)
+  min_bell_halfwidths: 3.0      # the bell must reach +-3 zeta f (80 % of the bell's power), else no estimate
+
+# Covariance-driven SSI (vbi.oma.ssi, vbi.oma.stabilisation): Notes of those modules.
+ssi:
+  decimation: 5                 # 500 Hz -> 100 Hz (FIR, zero phase); pass band to 40 Hz holds modes I-III
+  block_rows: 40                # lags up to 0.79 s at 100 Hz: > 3 periods of mode I
+  min_order: 2
+  max_order: 80                 # <= channels x (block_rows - 1) = 117
+  order_step: 2
+  frequency_tol: 0.01           # stable: |df|/f < 1 %,
+  damping_tol: 0.05             #   |dzeta|/zeta < 5 % (damping scatters ~10x more than frequency),
+  mac_min: 0.98                 #   MAC > 0.98 with the previous order's nearest pole (Peeters & De Roeck)
+  max_damping: 0.2              # physical poles: 0 < zeta < 20 %
+  cluster_distance: 0.02        # clustering cut: 1 % in frequency plus MAC 0.99
+  min_cluster_fraction: 0.4     # a mode has stable poles at >= 40 % of the orders (spurious: <= 21 %)

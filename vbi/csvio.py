@@ -151,7 +151,7 @@ def csv_text(columns: list[str], rows: list[list]) -> str:
 
 
 #: Columns of a result table that hold text; every other non-empty cell is a number.
-TEXT_COLUMNS = frozenset({"mode", "status", "candidate_status"})
+TEXT_COLUMNS = frozenset({"method", "mode", "status", "candidate_status"})
 
 
 def read_table_csv(path: str | os.PathLike) -> list[dict]:

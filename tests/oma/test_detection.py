@@ -108,7 +108,7 @@ def test_result_serialises_without_a_noise_label(clean, settings, tmp_path):
     assert [p["frequency_hz"] for p in d["peaks"]] == [p.frequency_hz for p in listed]
     text = res.to_csv(tmp_path / "r.csv", include_candidates=True)
     lines = text.splitlines()
-    assert lines[0].split(",")[:3] == ["frequency_hz", "line", "status"] and lines[0].endswith("s1,s2,s3")
+    assert lines[0].split(",")[:3] == ["frequency_hz", "line", "status"] and lines[0].endswith("shape_x7.5,shape_x15,shape_x22.5")
     assert len(lines) == 1 + len(res.candidates) and (tmp_path / "r.csv").read_text() == text
 
 

@@ -39,7 +39,7 @@ def test_compare_with_paper_own_numbers_and_one_perturbed_cell(paper_results):
     # perturb one Table 7 cell beyond the tolerance
     bad = [dict(r) for r in rows]
     k = next(i for i, r in enumerate(bad) if r["mode"] == "II" and r["noise_level"] == 0.2)
-    bad[k]["s1"] = bad[k]["s1"] + 0.05
+    bad[k]["shape_x7.5"] = bad[k]["shape_x7.5"] + 0.05
     flagged = [c for c in compare_with_paper(bad, paper_results) if not c["within_tolerance"]]
     assert [(c["table"], c["mode"], c["noise_level"], c["position_m"]) for c in flagged] == [("7", "II", 0.2, 7.5)]
     assert flagged[0]["difference"] == pytest.approx(0.05)

@@ -59,8 +59,8 @@ def test_mode_rows_name_peaks_and_explain_undetected_modes(settings):
     assert (rows[1].prominence_ratio <= rows[1].prominence_threshold
             or rows[1].coherence_mac <= rows[1].coherence_threshold)
     assert rows[0].mac_theory == pytest.approx(float(mac(np.array(rows[0].shape), np.array(ref.shapes[0]))))
-    # without a reference every detected peak is unmatched
-    assert [(r.mode, r.status) for r in study.mode_rows(res, None, noise_level=0.3)] == [("unmatched", "unmatched")]
+    # without a reference the detected peaks are numbered
+    assert [(r.mode, r.status) for r in study.mode_rows(res, None, noise_level=0.3)] == [("P1", "detected")]
 
 
 def test_table_csv_json_and_comparison(clean, settings, tmp_path, paper_results):
@@ -76,7 +76,8 @@ def test_table_csv_json_and_comparison(clean, settings, tmp_path, paper_results)
     back = csvio.read_table_csv(path)
     assert len(back) == len(table.rows)
     assert back[0]["frequency_hz"] == table.rows[0].frequency_hz and back[0]["mode"] == "I"
-    assert set(back[0]) >= {"noise_level", "mode", "frequency_hz", "status", "s1", "s2", "s3", "mac_theory"}
+    assert set(back[0]) >= {"noise_level", "method", "mode", "frequency_hz", "damping_ratio", "status", "mac",
+                            "shape_x7.5", "shape_x15", "shape_x22.5", "reference_x7.5"}
     assert list(back[0]) == table.columns()
     d = json.loads(table.to_json())
     assert d["identifications"][1]["thresholds"]["prominence_ratio"] == table.identifications[1].prominence_threshold
@@ -157,3 +158,52 @@ def test_reference_modes_and_the_parked_wheels():
     f_0 = np.array(ref.frequencies_hz)
     assert np.all(f_w[:3] < f_0[:3]) and np.all(f_w > 0.999 * f_0)
     assert f_w[3] == pytest.approx(f_0[3], rel=1e-9)
+
+
+# --------------------------------------------------------------------------- methods
+def test_identify_levels_by_three_methods_on_known_modes(brief_record):
+    # the brief's synthetic record (1400 s at 500 Hz, modes of the paper with known damping)
+    from known_modes import MODES as KNOWN, SENSOR_X
+    from vbi.oma.settings import load_settings
+    ref = study.ReferenceModes(("I", "II", "III"), tuple(m[0] for m in KNOWN), tuple(tuple(m[3]) for m in KNOWN),
+                               tuple(SENSOR_X), damping_ratios=tuple(m[1] for m in KNOWN))
+    table = study.identify_levels(brief_record, 500.0, SENSOR_X, settings=load_settings(), noise_levels=[0.0],
+                                  reference=ref, methods=("fdd", "efdd", "ssi"))
+    assert table.methods == ("fdd", "efdd", "ssi")
+    got = {(r.method, r.mode): r for r in table.rows if r.mode in ref.labels}
+    assert len(got) == 9 and all(r.status == "detected" for r in got.values())
+    for (f, z, _, _), lab in zip(KNOWN, ref.labels):
+        assert got["fdd", lab].damping_ratio is None and got["fdd", lab].reference_damping_ratio == z
+        for method in ("efdd", "ssi"):
+            r = got[method, lab]
+            assert abs(r.frequency_hz - f) < 0.005 * f, (method, lab, r.frequency_hz)
+            assert abs(r.damping_ratio - z) < 0.002, (method, lab, r.damping_ratio)     # one 1400-s record
+            assert r.mac > r.mac_threshold and table.damping(lab, 0.0, method) == r.damping_ratio
+    cols = table.columns()
+    assert cols[:4] == ["noise_level", "method", "mode", "status"] and "damping_ratio" in cols
+    assert [c for c in cols if c.startswith("shape_")] == ["shape_x7.5", "shape_x15", "shape_x22.5"]
+    assert {r["method"] for r in table.records()} == {"fdd", "efdd", "ssi"}
+
+
+def test_methods_and_their_settings_are_checked(clean, settings):
+    with pytest.raises(ParameterError, match=r"method = 'pca': must be one of fdd, efdd, ssi"):
+        study.identify_levels(clean, FS, X_SENSORS, noise_levels=[0.0], settings=settings, methods="pca")
+    with pytest.raises(ParameterError, match=r"method\[1\] = 'x': must be one of fdd, efdd, ssi"):
+        study.identify_levels(clean, FS, X_SENSORS, noise_levels=[0.0], settings=settings, methods=["fdd", "x"])
+    with pytest.raises(ParameterError, match=r"method = \['fdd', 'fdd'\]: must be each of"):
+        study.identify_levels(clean, FS, X_SENSORS, noise_levels=[0.0], settings=settings, methods=["fdd", "fdd"])
+    with pytest.raises(ParameterError, match=r"method = \[\]: must be one or more of"):
+        study.identify_levels(clean, FS, X_SENSORS, noise_levels=[0.0], settings=settings, methods=[])
+    # SSI orders that the Toeplitz matrix cannot hold
+    bad = settings.replace(ssi=dict(settings.ssi, max_order=130, decimation=1))
+    with pytest.raises(ParameterError, match=r"ssi.max_order = 130: must be <= channels x \(block_rows - 1\)"):
+        study.identify_levels(clean, FS, X_SENSORS, noise_levels=[0.0], settings=bad, methods="ssi")
+    # a record too short for the EFDD resolution
+    with pytest.raises(ParameterError, match=r"efdd.resolution_hz = 0.02: .*finest resolution this record allows"):
+        study.identify_levels(clean[:2000], FS, X_SENSORS, noise_levels=[0.0], settings=settings.replace(
+            resolution_hz=0.5), methods=("fdd", "efdd"))
+    # and the settings file's sections name the key
+    with pytest.raises(ParameterError, match=r"ssi.decimation = 0: must be an integer >= 1"):
+        settings.replace(ssi=dict(settings.ssi, decimation=0))
+    with pytest.raises(ParameterError, match=r"efdd.amplitude_range = \[0.2, 0.9\]: must be \[high, low\]"):
+        settings.replace(efdd=dict(settings.efdd, amplitude_range=[0.2, 0.9]))

@@ -25,6 +25,27 @@ from .settings import Settings
 STATUSES = ("detected", "vehicle", "merged", "not_prominent", "not_coherent")
 
 
+def _position_names(sensor_x_m: Sequence[float]) -> list[str]:
+    names: list[str] = []
+    for x in sensor_x_m:
+        name = f"x{float(x):g}"
+        while name in names:                      # two channels at one position: x15, x15_2, ...
+            name = f"{name}_{sum(n.startswith(name) for n in names) + 1}"
+        names.append(name)
+    return names
+
+
+def shape_columns(sensor_x_m: Sequence[float]) -> list[str]:
+    """Shape columns named after the sensor positions (m): ``[7.5, 15, 22.5]`` ->
+    ``shape_x7.5, shape_x15, shape_x22.5`` (a repeated position gets ``_2``, ``_3``)."""
+    return [f"shape_{n}" for n in _position_names(sensor_x_m)]
+
+
+def reference_columns(sensor_x_m: Sequence[float]) -> list[str]:
+    """Reference-shape columns, ``reference_x7.5, ...`` (as :func:`shape_columns`)."""
+    return [f"reference_{n}" for n in _position_names(sensor_x_m)]
+
+
 @dataclass(frozen=True)
 class Peak:
     """One candidate line of ``s1`` and the figures behind its status.
@@ -146,10 +167,9 @@ class Identification:
 
     def to_csv(self, path: str | os.PathLike | None = None, include_candidates: bool = False) -> str:
         """One row per listed peak as CSV text, written atomically to ``path`` if given."""
-        m = len(self.sensor_x_m)
         cols = (["frequency_hz", "line", "status", "singular_value", "floor", "prominence_ratio",
                  "prominence_threshold", "coherence_mac", "coherence_threshold", "merged_into_hz"]
-                + [f"s{i + 1}" for i in range(m)])
+                + shape_columns(self.sensor_x_m))
         rows = [[p.frequency_hz, p.line, p.status, p.singular_value, p.floor, p.prominence_ratio,
                  self.prominence_threshold, p.coherence_mac, self.coherence_threshold, p.merged_into_hz]
                 + list(p.shape) for p in self._listed(include_candidates)]

@@ -15,7 +15,7 @@ from .. import validate
 from ..csvio import optional_number
 from ..errors import ParameterError
 from ..files import read_yaml
-from .study import IdentificationTable
+from .table import IdentificationTable, reference_columns, shape_columns
 
 _ROOT = Path(__file__).resolve().parents[2]
 
@@ -57,21 +57,23 @@ def paper_rows(paper: Mapping) -> list[dict]:
     Returns
     -------
     list of dict
-        Keys ``noise_level, mode, status, reference_hz, frequency_hz, s1.., r1..`` as in
+        Keys ``noise_level, method (fdd), mode, status, reference_hz, frequency_hz``, the shape
+        and reference columns at Table 7's positions (``shape_x7.5, ..., reference_x7.5, ...``) as in
         :meth:`vbi.oma.study.IdentificationTable.records`.
     """
     t6, t7 = paper["table6"], paper["table7"]
+    sc, rc = shape_columns(t7["positions_m"]), reference_columns(t7["positions_m"])
     rows = []
     for mode, d6 in t6["modes"].items():
         d7 = t7["modes"][mode]
         for i, lvl in enumerate(t6["noise_levels"]):
-            r = {"noise_level": float(lvl), "mode": str(mode),
+            r = {"noise_level": float(lvl), "method": "fdd", "mode": str(mode),
                  "status": "detected" if d6["detected"][i] else "undetected",
                  "reference_hz": d6["theoretical_hz"], "frequency_hz": d6["identified_hz"][i]}
             shp = d7["identified"][i]
             for j, v in enumerate(d7["theoretical"]):
-                r[f"s{j + 1}"] = None if shp is None else shp[j]
-                r[f"r{j + 1}"] = v
+                r[sc[j]] = None if shp is None else shp[j]
+                r[rc[j]] = v
             rows.append(r)
     return rows
 
@@ -132,18 +134,18 @@ def compare_with_paper(result_table, paper_results: Mapping | str | os.PathLike,
     freq_tol_hz = validate.number("freq_tol_hz", freq_tol_hz, lo=0.0) + rounding
     shape_tol = validate.number("shape_tol", shape_tol, lo=0.0) + rounding
     pos = [float(v) for v in t7["positions_m"]]
+    if xs is None:          # rows read back from CSV: the positions are in the shape columns' names
+        xs = [float(k[len("shape_x"):].split("_")[0]) for k in (rows[0] if rows else {}) if k.startswith("shape_x")]
+    names = list(zip(shape_columns(xs), reference_columns(xs)))
     col = {}
-    for j, x in enumerate(pos):
-        if xs is None:
-            col[x] = j + 1
-        else:
-            hit = [i for i, v in enumerate(xs) if abs(v - x) < 1e-6]
-            col[x] = hit[0] + 1 if hit else None
-
+    for x in pos:
+        hit = [i for i, v in enumerate(xs) if abs(v - x) < 1e-6]
+        col[x] = names[hit[0]] if hit else None
     def find(mode, level):
         for r in rows:
             lv = optional_number(r.get("noise_level"))
-            if str(r.get("mode")) == mode and lv is not None and abs(lv - level) < 1e-9:
+            if (str(r.get("mode")) == mode and r.get("method") in (None, "fdd") and lv is not None
+                    and abs(lv - level) < 1e-9):
                 return r
         return None
 
@@ -181,8 +183,8 @@ def compare_with_paper(result_table, paper_results: Mapping | str | os.PathLike,
             ours_ref = None
             if c is not None:
                 for r in ref_rows:
-                    if optional_number(r.get(f"r{c}")) is not None:
-                        ours_ref = optional_number(r.get(f"r{c}"))
+                    if optional_number(r.get(c[1])) is not None:
+                        ours_ref = optional_number(r.get(c[1]))
                         break
             out.append(cell("7", mode, None, x, ours_ref, optional_number(d7["theoretical"][j]), shape_tol,
                             None if ours_ref is None else True, True))
@@ -193,7 +195,7 @@ def compare_with_paper(result_table, paper_results: Mapping | str | os.PathLike,
             for j, x in enumerate(pos):
                 c = col[x]
                 det = None if (r is None or c is None) else (r.get("status") == "detected")
-                ours = None if not det else optional_number(r.get(f"s{c}"))
+                ours = None if not det else optional_number(r.get(c[0]))
                 out.append(cell("7", mode, float(lvl), x, ours, None if shp is None else optional_number(shp[j]), shape_tol,
                                 det, pap_det))
     return out

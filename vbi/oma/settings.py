@@ -65,7 +65,12 @@ class Settings:
     n_reference_modes : int
         Bare-beam modes the peaks are named after.
     match_relative_tolerance : float
-        A peak is "mode n" if within this fraction of ``f_n`` (presentation only).
+        Mode ``n``'s band: a peak is a candidate for "mode n" if within this fraction of ``f_n``.
+    efdd : dict
+        Keyword arguments of :func:`vbi.oma.efdd.efdd_mode` (``efdd.*`` of the file; its own
+        ``resolution_hz``, Hz, is not one of them): :meth:`efdd_options`.
+    ssi : dict
+        Keyword arguments of :func:`vbi.oma.ssi.ssi_cov` (``ssi.*``): :meth:`ssi_options`.
     source : str
         The file read (not compared).
     """
@@ -85,6 +90,8 @@ class Settings:
     vehicle_duration_s: float | None
     n_reference_modes: int
     match_relative_tolerance: float
+    efdd: dict = field(default_factory=dict, hash=False)
+    ssi: dict = field(default_factory=dict, hash=False)
     source: str = field(default="", compare=False)
 
     @classmethod
@@ -95,7 +102,7 @@ class Settings:
         ----------
         d : Mapping
             Sections ``noise``, ``fdd``, ``detection``, ``shape``, ``vehicle``, ``matching``,
-            every key present and none unknown.
+            ``efdd``, ``ssi``, every key present and none unknown.
         source : str
             Where ``d`` came from (for messages and :attr:`source`).
 
@@ -110,7 +117,7 @@ class Settings:
         """
         v = validate
         d = v.mapping(source or "identification settings", d,
-                      ("noise", "fdd", "detection", "shape", "vehicle", "matching"))
+                      ("noise", "fdd", "detection", "shape", "vehicle", "matching", "efdd", "ssi"))
         no = v.mapping("noise", d["noise"], ("levels", "definition"))
         fd = v.mapping("fdd", d["fdd"], ("resolution_hz", "window", "overlap", "detrend"))
         de = v.mapping("detection", d["detection"], ("false_alarm_probability", "floor_halfwidth_relative",
@@ -152,6 +159,8 @@ class Settings:
             n_reference_modes=v.integer("matching.n_reference_modes", ma["n_reference_modes"], lo=1, hi=50),
             match_relative_tolerance=v.number("matching.relative_tolerance", ma["relative_tolerance"], lo=0.0,
                                               lo_open=True, hi=0.5),
+            efdd=_efdd_section(d["efdd"]),
+            ssi=_ssi_section(d["ssi"]),
             source=source,
         )
 
@@ -170,6 +179,8 @@ class Settings:
             "vehicle": {"excitation": self.vehicle_excitation, "duration_s": self.vehicle_duration_s},
             "matching": {"n_reference_modes": self.n_reference_modes,
                          "relative_tolerance": self.match_relative_tolerance},
+            "efdd": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.efdd.items()},
+            "ssi": dict(self.ssi),
         }
 
     def replace(self, **changes: Any) -> "Settings":
@@ -189,6 +200,57 @@ class Settings:
                 "floor_halfwidth_min_lines": self.floor_halfwidth_min_lines,
                 "coherence_lag_lines": self.coherence_lag_lines, "band_hz": self.band_hz,
                 "sign_min_fraction": self.sign_min_fraction}
+
+
+    def efdd_options(self) -> dict:
+        """Keyword arguments of :func:`vbi.oma.efdd.efdd_mode` (bell, fit and window correction)."""
+        return {k: v for k, v in self.efdd.items() if k != "resolution_hz"}
+
+    @property
+    def efdd_resolution_hz(self) -> float:
+        """Line spacing of the EFDD's FDD, Hz (``efdd.resolution_hz``)."""
+        return self.efdd["resolution_hz"]
+
+    def ssi_options(self) -> dict:
+        """Keyword arguments of :func:`vbi.oma.ssi.ssi_cov` (decimation, orders, stability, clustering)."""
+        return dict(self.ssi)
+
+
+_EFDD_KEYS = ("resolution_hz", "mac_threshold", "min_level", "amplitude_range", "correct_window",
+              "min_bell_halfwidths")
+_SSI_KEYS = ("decimation", "block_rows", "min_order", "max_order", "order_step", "frequency_tol", "damping_tol",
+             "mac_min", "max_damping", "cluster_distance", "min_cluster_fraction")
+
+
+def _efdd_section(e: Any) -> dict:
+    """``efdd.*`` checked (types and ranges; the fit's own checks run in :mod:`vbi.oma.efdd`)."""
+    v = validate
+    e = v.mapping("efdd", e, _EFDD_KEYS)
+    frac = {"lo": 0.0, "hi": 1.0, "lo_open": True, "hi_open": True}
+    what = "[high, low] fractions of the correlation's maximum with 0 < low < high <= 1"
+    hi, lo = v.pair("efdd.amplitude_range", e["amplitude_range"], lo=0.0, hi=1.0, lo_open=True, order="any",
+                    names=("high", "low"), what=what)
+    if not lo < hi:
+        v.fail("efdd.amplitude_range", e["amplitude_range"], what)
+    return {"resolution_hz": v.positive("efdd.resolution_hz", e["resolution_hz"]),
+            "mac_threshold": v.number("efdd.mac_threshold", e["mac_threshold"], **frac),
+            "min_level": v.number("efdd.min_level", e["min_level"], **frac),
+            "amplitude_range": (hi, lo),
+            "correct_window": v.boolean("efdd.correct_window", e["correct_window"]),
+            "min_bell_halfwidths": v.number("efdd.min_bell_halfwidths", e["min_bell_halfwidths"], lo=0.0)}
+
+
+def _ssi_section(s: Any) -> dict:
+    """``ssi.*`` checked; whether the orders fit the Toeplitz matrix is checked by
+    :func:`vbi.oma.ssi.ssi_cov`, which knows the channels and the record length."""
+    v = validate
+    s = v.mapping("ssi", s, _SSI_KEYS)
+    out = {k: v.integer(f"ssi.{k}", s[k], lo=1) for k in ("decimation", "block_rows", "min_order", "order_step")}
+    out["max_order"] = v.integer("ssi.max_order", s["max_order"], lo=out["min_order"])
+    for k, hi in (("frequency_tol", 1.0), ("damping_tol", None), ("mac_min", 1.0), ("max_damping", 1.0),
+                  ("cluster_distance", 2.0), ("min_cluster_fraction", 1.0)):
+        out[k] = v.number(f"ssi.{k}", s[k], lo=0.0, lo_open=True, hi=hi, hi_open=k in ("frequency_tol", "mac_min"))
+    return {k: out[k] for k in _SSI_KEYS}
 
 
 def load_settings(path: str | os.PathLike | None = None) -> Settings:
