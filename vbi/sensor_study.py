@@ -49,12 +49,12 @@ class SensorRow:
     noise_density_ug_rthz: float
     output_rate_hz: float
     mode: str
+    reference_hz: float
+    clipped: float
     detected: bool
     frequency_hz: float | None
-    reference_hz: float
     frequency_error: float | None
     mac: float | None
-    clipped: float
     seed: int | None = None
     roughness_class: str | None = None
 
