@@ -3,4 +3,18 @@
 # small parameters below injected into its `parameters` cell, in a temporary copy of book/.
 # Every chapter outside nbval's set (Makefile: NBVAL_NOTEBOOKS) must have an entry here.
 # `make book` runs them at full size.
-{}
+
+07_parking_duration.ipynb:
+  n_seeds: 2
+  classes: [A]
+  durations_s: [60, 240]
+  noise_levels: [0.1]
+  methods: [fdd, ssi]
+  jobs: 1
+09_sensors.ipynb:
+  n_seeds: 2
+  classes: [A]
+  durations_s: [60, 240]
+  noise_levels: [0.1]
+  methods: [fdd, ssi]
+  jobs: 1

@@ -19,6 +19,7 @@ roughness, the "p %" noise and the sensor noise are drawn from the seed on indep
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import hashlib
 import json
 import os
@@ -220,16 +221,16 @@ def run(work: Sequence[dict], *, jobs: int | None = None, cache: bool = True,
     todo = [i for i, r in enumerate(results) if r is None]
     n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     jobs = validate.integer("jobs", n if jobs is None else jobs, lo=1)
-    if jobs == 1 or len(todo) <= 1:
-        fresh = map(analyse_seed, [work[i] for i in todo])
-        done = list(fresh)
-    else:
-        with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-            done = list(pool.map(analyse_seed, [work[i] for i in todo]))
-    for i, r in zip(todo, done):
-        results[i] = r
-        if cache:
-            atomic_write(folder / f"{keys[i]}.json", json.dumps(r) + "\n")
+    with contextlib.ExitStack() as stack:
+        if jobs == 1 or len(todo) <= 1:
+            fresh = map(analyse_seed, [work[i] for i in todo])
+        else:
+            pool = stack.enter_context(concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo))))
+            fresh = pool.map(analyse_seed, [work[i] for i in todo])
+        for i, r in zip(todo, fresh):  # in order, each written as soon as it is there
+            results[i] = r
+            if cache:
+                atomic_write(folder / f"{keys[i]}.json", json.dumps(r) + "\n")
     return results
 
 
