@@ -1,24 +1,38 @@
-"""The Python layer of the simulator: bit-identical records of a stored short run.
+"""The Python layer of the simulator: a stored short run, reproduced to the last bit.
 
-The digests below are the SHA-256 of the record arrays (vehicle_acc, bridge_acc,
-bridge_disp, in that order) of a 2 s run with four moving vehicles (one leaves the road
-before the end, two are on the bridge together, one never reaches it), parked cars,
-roughness class A, for both contact shape functions.
+The reference is a 2 s run with four moving vehicles (one leaves the road before the end, two
+are on the bridge together, one never reaches it), parked cars and roughness class A, for both
+contact shape functions; ``tests/data/short_run_reference.npz`` holds its record arrays
+(vehicle_acc, bridge_acc, bridge_disp), their SHA-256 and the fingerprint of the machine that
+computed them (CPU model and SIMD features, numpy and numba versions).
 
-History: first computed with the code before the kernel's data was given names (commit
-0d3eb75) and unchanged by that refactoring; changed on purpose twice since, each time in
-a commit of its own that says so: when each step's solve moved to the twisted factor of
-the constant part plus a Woodbury correction (other round-off: ~3e-11 relative on this
-run), and when the static equilibrium moved from ``np.linalg.solve`` (whose last bits
-depended on the number of BLAS threads) to the kernel's own band factorisation.
+Three claims are tested, in fresh processes with 1 and with 2 BLAS threads:
 
-The records must not depend on the number of BLAS threads: the run is made in fresh
-processes with 1 and with 2 threads.
+- the record does not depend on the number of BLAS threads (bit for bit);
+- on a machine with the reference's fingerprint the record is bit-identical to the stored one;
+- on any machine it agrees with the stored arrays to 1e-9 of each channel's largest value.
+  Bits differ between CPU families (seen: the same commit on two x86-64 machines, one with
+  AVX-512): numpy's SIMD reductions and OpenBLAS pick their kernels by CPU, and the order of
+  a floating-point sum is part of its result. A change of the model or the scheme moves a
+  record by far more than 1e-9 (a 1 % change of one stiffness: ~1e-3).
+
+History: until 2026-12-20 only the digests were stored, first computed by the code before
+the kernel's data was given names (commit 0d3eb75) and unchanged by that refactoring, then
+changed on purpose twice, each time in a commit of its own: when each step's solve moved to
+the twisted factor of the constant part plus a Woodbury correction (other round-off: ~3e-11
+relative), and when the static equilibrium moved from ``np.linalg.solve`` (whose last bits
+depended on the number of BLAS threads) to the kernel's own band factorisation. On a new
+machine (AMD EPYC, AVX-512) the unchanged code of that last commit gave other digests, which
+is why the arrays themselves are stored now, computed there by that code.
+Regenerate with
+``python tests/test_simulation.py --write-reference`` only in a commit that says why.
 """
 import ast
 import graphlib
 import hashlib
+import json
 import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -38,10 +52,10 @@ SHORT_TRAFFIC = dict(vehicle_class=["car", "truck", "car", "truck"], entry_time_
                      stiffness_n_m=[2.0e4, 3.5e5, 3.0e4, 2.5e5], damping_n_s_m=[3.0e3, 8.0e3, 4.0e3, 6.0e3],
                      wheel_mass_kg=[50.0, 100.0, 50.0, 100.0])
 
-SHORT_RUN_SHA256 = {
-    "hermite": "e42f1b258ba1613b96714f35f19a4b22275dff571684041ac9d2d1e57dfb047e",
-    "interdependent": "ad42492b2c94507b6ebaf9da7a33477db89bcd2fc91f6af7d668e99073030c46",
-}
+CONTACTS = ("hermite", "interdependent")
+FIELDS = ("vehicle_acc", "bridge_acc", "bridge_disp")
+REFERENCE = Path(__file__).parent / "data" / "short_run_reference.npz"
+RELATIVE_TOLERANCE = 1e-9
 
 
 def short_run(contact: str):
@@ -52,24 +66,83 @@ def short_run(contact: str):
 
 
 def record_sha256(rec) -> str:
+    """SHA-256 of the record's vehicle_acc, bridge_acc and bridge_disp bytes, in that order."""
     h = hashlib.sha256()
-    for a in (rec.vehicle_acc, rec.bridge_acc, rec.bridge_disp):
-        h.update(np.ascontiguousarray(a).tobytes())
+    for f in FIELDS:
+        h.update(np.ascontiguousarray(getattr(rec, f)).tobytes())
     return h.hexdigest()
 
 
-def digests_in_subprocess(threads: int) -> dict[str, str]:
-    """Digests of the short runs computed by a fresh process with ``threads`` BLAS threads."""
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS=str(threads),
-               MKL_NUM_THREADS=str(threads))
-    r = subprocess.run([sys.executable, __file__], capture_output=True, text=True, env=env, timeout=600)
-    assert r.returncode == 0, r.stderr
-    return dict(line.split() for line in r.stdout.splitlines())
+def machine_fingerprint() -> str:
+    """What decides the last bits of a float computation here: CPU, SIMD features, versions."""
+    import numba
+    model, flags = platform.processor(), set()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name":
+                model = value.strip()
+            elif key.strip() == "flags":
+                flags = set(value.split())
+    except OSError:
+        pass
+    simd = sorted(flags & {"sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx512bw", "avx512vl"})
+    return json.dumps(dict(machine=platform.machine(), cpu=model, simd=simd,
+                           numpy=np.__version__, numba=numba.__version__), sort_keys=True)
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_short_run_is_bit_identical_to_the_stored_digest_whatever_the_blas_threads(threads):
-    assert digests_in_subprocess(threads) == SHORT_RUN_SHA256
+def write_arrays(path: Path) -> dict[str, str]:
+    """Run both contacts, save their arrays to ``path`` (npz), return their digests."""
+    arrays, digests = {}, {}
+    for c in CONTACTS:
+        rec = short_run(c)
+        digests[c] = record_sha256(rec)
+        arrays.update({f"{c}.{f}": getattr(rec, f) for f in FIELDS})
+    np.savez_compressed(path, **arrays, digests=json.dumps(digests), fingerprint=machine_fingerprint())
+    return digests
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """The short runs made by fresh processes with 1 and 2 BLAS threads: {threads: npz}."""
+    out = {}
+    for threads in (1, 2):
+        path = tmp_path_factory.mktemp(f"threads{threads}") / "run.npz"
+        env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS=str(threads),
+                   MKL_NUM_THREADS=str(threads))
+        r = subprocess.run([sys.executable, __file__, "--out", str(path)], capture_output=True, text=True,
+                           env=env, timeout=600)
+        assert r.returncode == 0, r.stderr
+        out[threads] = np.load(path)
+    return out
+
+
+def test_short_run_is_bit_identical_whatever_the_blas_threads(runs):
+    one, two = runs[1], runs[2]
+    assert json.loads(str(one["digests"])) == json.loads(str(two["digests"]))
+    for c in CONTACTS:
+        for f in FIELDS:
+            np.testing.assert_array_equal(one[f"{c}.{f}"], two[f"{c}.{f}"])
+
+
+def test_short_run_matches_the_stored_arrays(runs):
+    ref = np.load(REFERENCE)
+    for c in CONTACTS:
+        for f in FIELDS:
+            new, old = runs[2][f"{c}.{f}"], ref[f"{c}.{f}"]
+            assert new.shape == old.shape, (c, f)
+            scale = np.abs(old).max(axis=0)
+            assert np.all(scale > 0), (c, f)
+            worst = (np.abs(new - old).max(axis=0) / scale).max()
+            assert worst <= RELATIVE_TOLERANCE, f"{c}.{f}: {worst:.2e} of the channel's largest value"
+
+
+def test_short_run_is_bit_identical_to_the_stored_digest_on_its_machine(runs):
+    ref = np.load(REFERENCE)
+    if str(ref["fingerprint"]) != machine_fingerprint():
+        pytest.skip("stored digests come from another CPU or numpy/numba version: "
+                    "the tolerance test above stands in")
+    assert json.loads(str(runs[2]["digests"])) == json.loads(str(ref["digests"]))
 
 
 def test_short_run_exercises_every_kernel_path():
@@ -183,5 +256,11 @@ def test_no_import_cycle_and_the_kernel_at_the_bottom():
 
 
 if __name__ == "__main__":
-    for c in SHORT_RUN_SHA256:
-        print(c, record_sha256(short_run(c)))
+    # --out PATH: this process's arrays (the tests); --write-reference: new stored reference
+    if sys.argv[1:2] == ["--out"]:
+        write_arrays(Path(sys.argv[2]))
+    elif sys.argv[1:] == ["--write-reference"]:
+        REFERENCE.parent.mkdir(exist_ok=True)
+        print(json.dumps(write_arrays(REFERENCE), indent=1))
+    else:
+        sys.exit("usage: python tests/test_simulation.py --out PATH | --write-reference")
