@@ -20,6 +20,7 @@ from ..errors import ParameterError
 from ..files import atomic_write
 from .fdd import FddResult, coherence_lag, fdd, mac, normalise_shape, sensor_positions, window_samples
 from .settings import Settings
+from .thresholds import coherence_threshold, shape_mac_threshold, vector_mac_threshold
 
 #: Status of a candidate line: accepted (``detected``, ``vehicle``) or why not.
 STATUSES = ("detected", "vehicle", "merged", "not_prominent", "not_coherent")
@@ -72,6 +73,14 @@ class Peak:
         Normalised real shape at the sensors (:func:`vbi.oma.fdd.normalise_shape`).
     merged_into_hz : float or None
         For ``merged``: the stronger peak it belongs to, Hz.
+    coherence_lag_lines : int
+        ``d`` of the coherence test at this peak (from its half-power band), lines.
+    coherence_threshold : float
+        ``t_d`` the coherence MAC had to exceed.
+    half_power_hz : tuple of float
+        The mode's half-power band (first and last line of the contiguous run with
+        ``s1 - floor >= (s1[peak] - floor) / 2``), Hz; the peak's line for candidates that are
+        not prominent.
     """
     frequency_hz: float
     line: int
@@ -84,11 +93,15 @@ class Peak:
     mac_right: float
     shape: tuple[float, ...]
     merged_into_hz: float | None = None
+    coherence_lag_lines: int = 0
+    coherence_threshold: float = 0.0
+    half_power_hz: tuple[float, float] = (0.0, 0.0)
 
     def to_dict(self) -> dict:
         """The fields as plain data."""
         d = dataclasses.asdict(self)
         d["shape"] = list(self.shape)
+        d["half_power_hz"] = list(self.half_power_hz)
         return d
 
 
@@ -100,7 +113,8 @@ class Identification:
     Welch plan (``fs_hz`` in Hz, ``nperseg`` samples, ``n_segments`` ``K``, ``resolution_hz``,
     ``dof`` ``nu``), the lines searched (``n_lines_tested`` ``N``, ``band_hz`` first and
     last, Hz), the rule's ``false_alarm_probability`` ``alpha``, ``prominence_threshold``
-    ``r``, ``coherence_threshold`` ``t`` and ``coherence_lag_lines`` ``d``, the
+    ``r``, ``coherence_threshold`` ``t`` at the window's lag ``coherence_lag_lines`` ``d_w``
+    (each peak carries its own lag and threshold), ``shape_mac_threshold`` ``t_s``, the
     ``sensor_x_m`` (m) and ``exclusion_bands_hz`` (Hz) say how they were judged.  ``fdd`` is
     the spectra (not compared, not serialised).
     """
@@ -119,6 +133,7 @@ class Identification:
     exclusion_bands_hz: tuple[tuple[float, float], ...]
     candidates: tuple[Peak, ...]
     fdd: FddResult | None = field(default=None, repr=False, compare=False)
+    shape_mac_threshold: float = 0.0
 
     @property
     def peaks(self) -> tuple[Peak, ...]:
@@ -141,10 +156,11 @@ class Identification:
         return np.array([p.shape for p in self.peaks]).reshape(-1, len(self.sensor_x_m))
 
     def thresholds(self) -> dict:
-        """The rule's figures: ``alpha``, ``N``, ``nu``, ``r``, ``t`` and ``d``."""
+        """The rule's figures: ``alpha``, ``N``, ``nu``, ``r``, ``t`` and ``d_w``, ``t_s``."""
         return {"false_alarm_probability": self.false_alarm_probability, "n_lines_tested": self.n_lines_tested,
                 "dof": self.dof, "prominence_ratio": self.prominence_threshold,
-                "coherence_mac": self.coherence_threshold, "coherence_lag_lines": self.coherence_lag_lines}
+                "coherence_mac": self.coherence_threshold, "coherence_lag_lines": self.coherence_lag_lines,
+                "shape_mac": self.shape_mac_threshold}
 
     def _listed(self, include_candidates: bool) -> tuple[Peak, ...]:
         keep = ("detected", "vehicle", "merged")
@@ -168,10 +184,11 @@ class Identification:
     def to_csv(self, path: str | os.PathLike | None = None, include_candidates: bool = False) -> str:
         """One row per listed peak as CSV text, written atomically to ``path`` if given."""
         cols = (["frequency_hz", "line", "status", "singular_value", "floor", "prominence_ratio",
-                 "prominence_threshold", "coherence_mac", "coherence_threshold", "merged_into_hz"]
-                + shape_columns(self.sensor_x_m))
+                 "prominence_threshold", "coherence_mac", "coherence_threshold", "coherence_lag_lines",
+                 "merged_into_hz"] + shape_columns(self.sensor_x_m))
         rows = [[p.frequency_hz, p.line, p.status, p.singular_value, p.floor, p.prominence_ratio,
-                 self.prominence_threshold, p.coherence_mac, self.coherence_threshold, p.merged_into_hz]
+                 self.prominence_threshold, p.coherence_mac, p.coherence_threshold, p.coherence_lag_lines,
+                 p.merged_into_hz]
                 + list(p.shape) for p in self._listed(include_candidates)]
         text = csv_text(cols, rows)
         if path is not None:
@@ -291,24 +308,41 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
 
     Notes
     -----
-    With ``s1`` the first singular value, ``u1`` the first singular vector and ``N`` the
-    lines searched, every line is treated alike:
+    With ``s1`` the first singular value, ``u1`` the first singular vector, ``m`` channels and
+    ``N`` the lines searched, every line is treated alike:
 
     (a) *candidate*: a local maximum, ``s1[k] > s1[k-1]`` and ``s1[k] >= s1[k+1]``;
-    (b) *prominence*: ``R = s1[k] / floor > r`` (:func:`detection_thresholds`);
+    (b) *prominence*: ``R = s1[k] / floor > r`` (:func:`detection_thresholds`: family-wise
+        ``alpha`` over the ``N`` lines);
     (c) *modal coherence* (modal domain, Brincker et al. 2001):
-        ``C = min(MAC(u1[k], u1[k-d]), MAC(u1[k], u1[k+d])) > t``, ``d`` the smallest lag at
-        which Welch estimates of the window are uncorrelated; for one channel ``C = 1`` and
-        only (b) applies;
+        ``C = min(MAC(u1[k], u1[k-d]), MAC(u1[k], u1[k+d])) > t_d``.  The lag is tied to the
+        peak's own bandwidth: ``d = min(d_w, max(1, h))`` with ``h`` the lines from the peak to
+        its nearer half-power point (contiguously ``s1 - floor >= (s1[k] - floor) / 2``: half
+        the mode's own height above the background) and ``d_w`` the lag at
+        which Welch lines are uncorrelated (Hann: 3, or ``coherence_lag_lines``).  Inside the
+        half-power band the mode holds at least half its peak power, so a mode that dominates
+        its peak dominates the lines compared with it; a fixed ``d_w`` compared a lightly
+        damped mode (mode II: ``zeta f`` = 1.6 lines at 0.06 Hz) with lines where the noise
+        dominates.  ``t_d`` is the MAC that noise lines exceed on both sides with
+        probability ``alpha`` (:func:`vbi.oma.thresholds.coherence_threshold`: exact for
+        uncorrelated lines, tabulated Monte Carlo for the window's correlated neighbours);
+        ``alpha`` per candidate, since (b) already bounds the family-wise rate.  For one
+        channel ``C = 1`` and only (b) applies;
     (d) *one mode, one peak*: candidates passing (b) and (c) are taken in decreasing ``s1``;
-        one is a separate peak only if it is at least ``d`` lines from every accepted peak and
-        the valley of ``s1`` between them falls below ``s1[k] / r`` (a shallower dip is within
-        the estimation scatter of one peak); otherwise it is ``merged``;
+        a weaker one is ``merged`` into the peak of a stronger one already taken (accepted
+        or itself merged: one bell with several ripples is one peak) if it is within ``d``
+        lines of it, or if their singular vectors agree (MAC ``>= t_v``,
+        :func:`vbi.oma.thresholds.vector_mac_threshold` at ``alpha``: 0.9 for three
+        channels) and either the weaker lies
+        inside the stronger's half-power band (outermost lines ``>= s1 / 2`` among the
+        contiguous lines of agreeing vectors, within the floor window) or no dip below half the
+        weaker's ``s1`` separates them (it is a shoulder of the stronger peak).  Two
+        modes of one shape are resolved only by a dip below half power, Rayleigh's criterion;
     (e) *vehicle*: accepted peaks inside an exclusion band are labelled ``vehicle``, not
         bridge modes.
 
     The rule never sees reference frequencies; naming peaks after modes is
-    :func:`vbi.oma.study.mode_rows`.
+    :func:`vbi.oma.method_rows.assign_modes` (band and shape).
 
     References
     ----------
@@ -323,39 +357,51 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
     nf, m = u1.shape
     x = sensor_positions(sensor_x_m, m)
     df = result.resolution_hz
-    lag = coherence_lag_lines or coherence_lag(window_samples(result.window, result.nperseg))
-    klo, khi = _search_band(band_hz, df, nf, lag)
+    lag_w = coherence_lag_lines or coherence_lag(window_samples(result.window, result.nperseg))
+    klo, khi = _search_band(band_hz, df, nf, lag_w)
     bands = _bands(exclusion_bands_hz)
     n_lines = khi - klo + 1
-    r, t = detection_thresholds(result.dof, n_lines, m, alpha)
+    r, _ = detection_thresholds(result.dof, n_lines, m, alpha)
+    t_s = shape_mac_threshold(m, alpha)
+    t_v = vector_mac_threshold(m, alpha)
 
     k = np.arange(klo, khi + 1)
     cand = k[(s1[k] > s1[k - 1]) & (s1[k] >= s1[k + 1])]
     floor = _floors(s1, cand, rel, min_lines)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(floor > 0, s1[cand] / np.where(floor > 0, floor, 1.0), np.inf)
+    prominent = ratio > r
+    mode_half = [_half_power_run(s1, c, fl) if ok else (c, c) for c, fl, ok in zip(cand, floor, prominent)]
+    half = [_half_power_run(s1, c, 0.0) if ok else (c, c) for c, ok in zip(cand, prominent)]
+    lag = np.array([min(lag_w, max(1, min(c - lo, hi - c))) if ok else lag_w
+                    for c, (lo, hi), ok in zip(cand, mode_half, prominent)], dtype=np.int64)
     if m > 1:
         ml = mac(u1[cand], u1[cand - lag])
         mr = mac(u1[cand], u1[cand + lag])
     else:
         ml = mr = np.ones(len(cand))
     coh = np.minimum(ml, mr)
+    t_c = np.array([coherence_threshold(m, int(d), alpha, result.window) for d in lag])
     shapes = normalise_shape(u1[cand], x, sign_min_fraction=sign_min_fraction) if len(cand) else np.zeros((0, m))
 
-    status = np.where(ratio <= r, "not_prominent", np.where(coh <= t, "not_coherent", "pass")).astype(object)
+    status = np.where(ratio <= r, "not_prominent", np.where(coh <= t_c, "not_coherent", "pass")).astype(object)
     merged_into = [None] * len(cand)
     accepted: list[int] = []
-    for i in sorted(np.flatnonzero(status == "pass"), key=lambda i: -s1[cand[i]]):
+    root: dict[int, int] = {}                       # processed candidate -> the accepted peak it belongs to
+    passing = np.flatnonzero(status == "pass")
+    up = u1[cand[passing]]
+    vm = dict(zip(passing, np.abs(up.conj() @ up.T) ** 2))          # MAC of unit vectors, row per candidate
+    col = {int(c): n for n, c in enumerate(passing)}
+    for i in sorted(passing, key=lambda i: -s1[cand[i]]):
         ki = cand[i]
-        for j in accepted:
-            kj = cand[j]
-            a, b = (ki, kj) if ki < kj else (kj, ki)
-            valley = s1[a + 1:b].min() if b - a > 1 else s1[ki]
-            if b - a < lag or valley * r >= s1[ki]:
-                status[i] = "merged"
-                merged_into[i] = float(f[kj])
-                break
+        j = next((j for j in root if _same_mode(i, j, j in accepted, cand, lag, half, s1, u1, vm[i][col[j]] >= t_v,
+                                                t_v, rel)), None)
+        if j is not None:
+            root[i] = root[j]
+            status[i] = "merged"
+            merged_into[i] = float(f[cand[root[j]]])
         else:
+            root[i] = i
             accepted.append(i)
             status[i] = "vehicle" if any(lo <= f[ki] <= hi for lo, hi in bands) else "detected"
 
@@ -363,14 +409,58 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
         Peak(frequency_hz=float(f[c]), line=int(c), status=str(status[i]), singular_value=float(s1[c]),
              floor=float(floor[i]), prominence_ratio=float(ratio[i]), coherence_mac=float(coh[i]),
              mac_left=float(ml[i]), mac_right=float(mr[i]), shape=tuple(float(v) for v in shapes[i]),
-             merged_into_hz=merged_into[i])
+             merged_into_hz=merged_into[i], coherence_lag_lines=int(lag[i]), coherence_threshold=float(t_c[i]),
+             half_power_hz=(float(f[mode_half[i][0]]), float(f[mode_half[i][1]])))
         for i, c in enumerate(cand))
     return Identification(
         fs_hz=result.fs_hz, nperseg=result.nperseg, n_segments=result.n_segments, resolution_hz=df,
         dof=result.dof, n_lines_tested=n_lines, band_hz=(float(f[klo]), float(f[khi])),
-        false_alarm_probability=alpha, prominence_threshold=r, coherence_threshold=t,
-        coherence_lag_lines=int(lag), sensor_x_m=tuple(float(v) for v in x), exclusion_bands_hz=tuple(bands),
-        candidates=peaks, fdd=result)
+        false_alarm_probability=alpha, prominence_threshold=r,
+        coherence_threshold=coherence_threshold(m, int(lag_w), alpha, result.window),
+        coherence_lag_lines=int(lag_w), sensor_x_m=tuple(float(v) for v in x), exclusion_bands_hz=tuple(bands),
+        candidates=peaks, fdd=result, shape_mac_threshold=t_s)
+
+
+def _half_power_run(s1: np.ndarray, k: int, floor: float) -> tuple[int, int]:
+    """First and last line of the contiguous run around ``k`` where the excess over the local
+    floor is at least half the peak's, ``s1 - floor >= (s1[k] - floor) / 2`` (lines >= 1)."""
+    h = floor + 0.5 * (s1[k] - floor)
+    lo = hi = int(k)
+    while lo > 1 and s1[lo - 1] >= h:
+        lo -= 1
+    while hi < len(s1) - 1 and s1[hi + 1] >= h:
+        hi += 1
+    return lo, hi
+
+
+def _same_mode(i: int, j: int, j_accepted: bool, cand, lag, half, s1, u1, agree: bool, t_v: float,
+               rel: float) -> bool:
+    """Rule (d) for the weaker candidate ``i`` and the stronger, already processed ``j`` whose
+    singular vectors agree (``agree``) or not."""
+    ki, kj = cand[i], cand[j]
+    if abs(ki - kj) < lag[j]:
+        return True
+    if not agree:
+        return False
+    return bool(half[i][0] <= kj <= half[i][1] or (j_accepted and _in_band_of(ki, kj, s1, u1, t_v, rel)))
+
+
+def _in_band_of(k: int, k_strong: int, s1, u1, t_v: float, rel: float) -> bool:
+    """Whether line ``k`` lies inside the half-power band of the stronger peak ``k_strong``: the
+    outermost lines with ``s1 >= s1[k_strong] / 2`` among the contiguous lines, within
+    ``+-rel * k_strong``, whose singular vectors agree with the peak's (MAC >= ``t_v``)."""
+    w = max(1, int(math.ceil(rel * k_strong)))
+    a, b = max(1, k_strong - w), min(len(s1) - 1, k_strong + w)
+    if not a <= k <= b:
+        return False
+    agree = mac(u1[a:b + 1], u1[k_strong]) >= t_v
+    lo = hi = k_strong - a
+    while lo > 0 and agree[lo - 1]:
+        lo -= 1
+    while hi < len(agree) - 1 and agree[hi + 1]:
+        hi += 1
+    above = np.flatnonzero(s1[a + lo:a + hi + 1] >= 0.5 * s1[k_strong]) + a + lo
+    return bool(above.size) and above[0] <= k <= above[-1]
 
 
 def identify(x: Any, fs_hz: float, sensor_x_m: Any = None, *, settings: Settings,

@@ -252,8 +252,9 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
           f"{_fmt(v.model_frequency_hz, 3, 5)} Hz, zeta {_fmt(v.model_damping_ratio, 2, 4)})\n")
     idt = table.identifications[0]
     w(f"Detection: alpha = {idt.false_alarm_probability:g} over {idt.n_lines_tested} lines, nu = {idt.dof:.1f}; "
-      f"prominence > {idt.prominence_threshold:.3f} x floor, coherence MAC > {idt.coherence_threshold:.3f} "
-      f"at +-{idt.coherence_lag_lines} lines\n")
+      f"prominence > {idt.prominence_threshold:.3f} x floor; coherence MAC at +-d lines, d from the peak's "
+      f"half-power band (1..{idt.coherence_lag_lines}), > {idt.coherence_threshold:.3f} at d = "
+      f"{idt.coherence_lag_lines}; mode n: in its band and shape MAC >= {idt.shape_mac_threshold:.4f}\n")
     w(f"Each cell: this study | paper (paper: {', '.join(f'{k} {v}' for k, v in cond.items()) or 'see Table 6'})\n\n")
 
     labels = list(t6["modes"].keys())
@@ -299,7 +300,7 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
                     cellv = pair(ours, None if shp is None else shp[j], det_o, bool(d7["detected"][i]))
                 line += f"{cellv:>16}"
             w(line + "\n")
-    w("\nOther peaks (Hz; vehicle: inside the parked vehicle's band; unmatched: no reference mode near):\n")
+    w("\nOther peaks (Hz; vehicle: inside the parked vehicle's band; unmatched: not a reference mode by band and shape):\n")
     for lv in levels:
         parts = []
         for kind in ("vehicle", "unmatched"):
@@ -316,5 +317,6 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
             else:
                 w(f"  {r.noise_level * 100:g} % noise, mode {r.mode}: {r.candidate_hz:.3f} Hz {r.candidate_status}, "
                   f"prominence {r.prominence_ratio:.2f} (> {r.prominence_threshold:.2f} needed), coherence "
-                  f"{r.coherence_mac:.3f} (> {r.coherence_threshold:.3f} needed)\n")
+                  f"{r.coherence_mac:.3f} at +-{r.coherence_lag_lines} lines (> {r.coherence_threshold:.3f} needed), "
+                  f"shape MAC {_fmt(r.candidate_mac, 3, 5)} (>= {r.mac_threshold:.4f} needed)\n")
     return out.getvalue()

@@ -58,6 +58,18 @@ def shape_mac_threshold(n_sensors: int, probability: float) -> float:
     return float(betaincinv(0.5, 0.5 * (m - 1), 1.0 - beta))
 
 
+def vector_mac_threshold(n_channels: int, probability: float) -> float:
+    """MAC a random complex unit vector exceeds with a fixed one with probability ``probability``.
+
+    ``u`` uniform on the unit sphere of ``C^m``: ``MAC = |u^H v|^2 ~ Beta(1, m - 1)``, so
+    ``t = 1 - beta^(1/(m - 1))`` (``m = 3``, ``beta = 0.01``: 0.9).  Used to say whether two
+    first singular vectors agree (one mode, one peak: :func:`vbi.oma.detection.detect`).
+    """
+    m = validate.integer("n_channels", n_channels, lo=1)
+    beta = validate.number("probability", probability, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+    return 0.0 if m == 1 else 1.0 - beta ** (1.0 / (m - 1))
+
+
 def shape_mac_tail(n_sensors: int, mac_value: float) -> float:
     """``P(MAC >= mac_value)`` for a random shape (the inverse of :func:`shape_mac_threshold`)."""
     m = validate.integer("n_sensors", n_sensors, lo=1)
