@@ -7,7 +7,7 @@ from scipy.stats import chi2
 from synthetic import FS, MODES, WEAK, X_SENSORS, modal_record
 
 from vbi.errors import ParameterError
-from vbi.oma import detection, fdd
+from vbi.oma import detection, fdd, thresholds
 from vbi.oma.detection import detect, detection_thresholds, identify
 from vbi.oma.noise import add_noise
 
@@ -22,7 +22,7 @@ def test_known_modes_are_detected(clean, settings, level):
     for (f0, _, _, shape), p in zip(MODES, got):
         assert abs(p.frequency_hz - f0) <= df + 1e-9                                 # within one line
         assert fdd.mac(np.array(p.shape), np.array(shape)) > 0.99
-        assert p.prominence_ratio > res.prominence_threshold and p.coherence_mac > res.coherence_threshold
+        assert p.prominence_ratio > res.prominence_threshold
     np.testing.assert_allclose(res.frequencies_hz, [p.frequency_hz for p in got])
     assert res.shapes.shape == (len(MODES), 3)
     # the closely spaced pair is resolved into two peaks with orthogonal shapes
@@ -33,7 +33,14 @@ def test_known_modes_are_detected(clean, settings, level):
     # thresholds are those of the stated rule
     a = res.false_alarm_probability / res.n_lines_tested
     assert res.prominence_threshold == pytest.approx(chi2.isf(a, res.dof) / chi2.median(res.dof))
-    assert res.coherence_threshold == pytest.approx(1 - a ** (1 / 4))
+    # coherence: per candidate (prominence already bounds the family-wise rate); at the
+    # window's lag (Hann: 3, uncorrelated lines) exact, at a narrow peak's smaller lag tabulated
+    alpha = res.false_alarm_probability
+    assert res.coherence_lag_lines == 3 and res.coherence_threshold == pytest.approx(1 - alpha ** (1 / 4))
+    for p in got:
+        assert 1 <= p.coherence_lag_lines <= 3
+        assert p.coherence_threshold == thresholds.coherence_threshold(3, p.coherence_lag_lines, alpha)
+        assert p.coherence_mac > p.coherence_threshold
     assert {c.status for c in res.candidates} <= set(detection.STATUSES)
 
 
@@ -62,7 +69,7 @@ def test_mode_buried_in_noise_is_undetected(settings):
     res = identify(x, FS, X_SENSORS, settings=settings)
     assert [round(p.frequency_hz, 2) for p in res.peaks] == [2.0]
     near = [c for c in res.candidates if abs(c.frequency_hz - 12.0) <= 0.6]
-    assert near and all(c.prominence_ratio <= res.prominence_threshold or c.coherence_mac <= res.coherence_threshold
+    assert near and all(c.prominence_ratio <= res.prominence_threshold or c.coherence_mac <= c.coherence_threshold
                         for c in near)
 
 
@@ -81,7 +88,7 @@ def test_pure_noise_gives_false_alarms_at_most_at_the_stated_rate(settings):
 def test_thresholds_of_the_rule():
     # the paper's record: K = 174 segments of 8333 samples, nu ~ 330, 4161 lines
     r, t = detection_thresholds(329.8, 4161, 3, 0.01)
-    assert r == pytest.approx(1.400, abs=5e-4) and t == pytest.approx(0.961, abs=5e-4)
+    assert r == pytest.approx(1.400, abs=5e-4) and t == pytest.approx(1 - 0.01 ** 0.25)     # 0.684
     assert detection_thresholds(329.8, 4161, 1, 0.01)[1] == 0.0    # one channel: no coherence test
     # stricter alpha, higher thresholds
     r2, t2 = detection_thresholds(329.8, 4161, 3, 0.001)

@@ -60,14 +60,14 @@ def test_compare_with_paper_own_numbers_and_one_perturbed_cell(paper_results):
 # The cells of the book's configuration (paper parameters, class A, seed 2021, the settings
 # file, std noise at 0-30 %) outside tolerance, and why: chapter 5 explains each one.
 KNOWN_DEVIATIONS = {
-    ("6", "III", 0.3, None),     # mode III detected at 30 % noise; the paper: undetected
-    ("7", "III", 0.3, 7.5),      # mode III shape at 30 % noise exists here; the paper: undetected
-    ("7", "III", 0.3, 15.0),
-    ("7", "III", 0.3, 22.5),
     ("7", "III", 0.2, 7.5),      # mode III outer components at 20 % noise below the paper's
     ("7", "III", 0.2, 22.5),
     ("7", "II", 0.3, 15.0),      # mode II nodal component at 30 % noise of the opposite sign
 }
+# Mode III at 30 % noise agrees with the paper (undetected), but for a stated reason: the
+# peak near 31.1 Hz passes prominence and coherence, its shape's MAC with the theory (~0.978)
+# falls just below the a-priori 0.980 of three sensors (vbi.oma.thresholds.shape_mac_threshold).
+MODE_III_30 = {"candidate_status": "detected", "mac_range": (0.95, 0.9801)}
 
 
 @pytest.fixture(scope="module")
@@ -83,6 +83,10 @@ def test_the_book_record_deviates_from_the_paper_exactly_in_the_known_cells(book
     assert len(cells) == 60
     outside = {(c["table"], c["mode"], c["noise_level"], c["position_m"]) for c in cells if not c["within_tolerance"]}
     assert outside == KNOWN_DEVIATIONS
+    row = next(r for r in book_table.rows if r.mode == "III" and r.noise_level == 0.3)
+    assert row.status == "undetected" and row.candidate_status == MODE_III_30["candidate_status"]
+    lo, hi = MODE_III_30["mac_range"]
+    assert lo < row.candidate_mac < row.mac_threshold < hi
     # every Table 6 frequency the paper reports is reproduced within two lines (+ rounding)
     for c in cells:
         if c["table"] == "6" and (c["table"], c["mode"], c["noise_level"], None) not in KNOWN_DEVIATIONS:

@@ -217,7 +217,7 @@ def detection_thresholds(dof: float, n_lines: int, n_channels: int, false_alarm_
     r : float
         ``chi2.isf(alpha / N, nu) / chi2.median(nu)``.
     t : float
-        ``1 - (alpha / N)^(1 / (2 (m - 1)))``; 0 for one channel.
+        ``1 - alpha^(1 / (2 (m - 1)))`` (per candidate); 0 for one channel.
 
     Notes
     -----
@@ -233,12 +233,17 @@ def detection_thresholds(dof: float, n_lines: int, n_channels: int, false_alarm_
     *Coherence.*  Where spatially white noise of similar level in every channel dominates,
     the first singular vectors at lines ``d`` apart are independent uniform unit vectors of
     ``C^m`` and ``P(MAC > t) = (1 - t)^(m - 1)``; requiring both sides,
-    ``(1 - t)^(2(m - 1)) = alpha / N`` (``m = 3``: ``t ~ 0.96``).
+    ``(1 - t)^(2(m - 1)) = alpha`` (``m = 3``: ``t ~ 0.68``).  The coherence test is applied
+    only to candidates that already passed the prominence test, whose family-wise rate over
+    the ``N`` lines is ``alpha``; so it needs ``alpha`` per candidate, not ``alpha / N``
+    (which asked ``t ~ 0.96`` and rejected clear modes at 30 % noise).  This ``t`` holds for
+    uncorrelated lines (Hann: ``d >= 3``); :func:`vbi.oma.thresholds.coherence_threshold`
+    gives it at the smaller lags a narrow mode needs.
     """
     from scipy.stats import chi2
     a = false_alarm_probability / max(1, n_lines)
     r = float(chi2.isf(a, dof) / chi2.median(dof))
-    t = 0.0 if n_channels < 2 else float(1.0 - a ** (1.0 / (2.0 * (n_channels - 1))))
+    t = 0.0 if n_channels < 2 else float(1.0 - false_alarm_probability ** (1.0 / (2.0 * (n_channels - 1))))
     return r, t
 
 
