@@ -353,7 +353,7 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     assert sum(l.split()[:2] == ["vehicle", "vehicle"] for l in text.splitlines()) == 1
     # without positions: channel numbers; with --params, positions must come from somewhere
     code, _, err = run(["identify", str(csv_path), "--params", PAPER, "--sensor-x", "1", "2"], capsys)
-    assert code == 2 and "sensor_x_m" in err and "3 finite positions" in err
+    assert code == 2 and "--sensor-x = [1.0, 2.0]" in err and "3 finite positions" in err
 
 
 @pytest.mark.parametrize("argv, words", [

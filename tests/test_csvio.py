@@ -45,7 +45,7 @@ def test_header_only_gives_no_rows(tmp_path):
     ("\n\n \n", r"t.csv: empty file"),
     ("x_m,label\n0,a\n", r"t.csv, line 1: missing column 'r_m'; expected columns x_m, r_m, label"),
     ("x_m,r_m,label,colour\n0,1,a,red\n", r"t.csv, line 1: unknown column 'colour'"),
-    ("X_M,r_m,label\n0,1,a\n", r"t.csv, line 1: unknown column 'X_M'"),
+    ("X_M,r_m,label,Colour\n0,1,a,b\n", r"t.csv, line 1: unknown column 'Colour'"),  # names match in any case
     ("x_m,r_m,x_m\n0,1,2\n", r"t.csv, line 1: column 'x_m' appears twice"),
     ("\nx_m,r_m,label,label\n", r"t.csv, line 2: column 'label' appears twice"),
     ("x_m,r_m,label\n0,1,a\n1,2\n", r"t.csv, line 3: 2 fields, expected 3 \(x_m, r_m, label\)"),

@@ -34,7 +34,10 @@ def _cmd_modes(args) -> int:
     import numpy as np
     from . import beam
     params = _load_params(args)
-    n = args.n_modes or params.integration.modes_of_interest
+    n_dof = 2 * params.bridge.n_elements  # free DOFs of the simply supported mesh: its number of modes
+    n = params.integration.modes_of_interest
+    if args.n_modes is not None:
+        n = validate.integer("--n-modes", args.n_modes, lo=1, hi=n_dof)
     f, phi = beam.modes(params.bridge, n)
     x = np.asarray(params.instrumented.positions_m or params.bridge_x_m, float)
     H = beam.interpolation_matrix(params.bridge, x)
@@ -60,37 +63,58 @@ def _cmd_modes(args) -> int:
 
 # ----------------------------------------------------------------------------- simulate
 def _cmd_simulate(args) -> int:
+    """Simulate; every input (and the record's size) is checked and the record computed before
+    anything is written; a failed write removes what this run wrote."""
     import time
-    from . import simulation
+    from . import plausibility, simulation
     params = _load_params(args)
+    if args.duration is not None:
+        validate.number("--duration", args.duration, lo=0.0, lo_open=True)
+        lo, hi, why = plausibility.BOUNDS["duration_s"]
+        if args.duration > hi:
+            validate.fail("--duration", args.duration, f"a number > 0 and <= {hi:g} (plausibility bound: {why})")
+    out = Path(args.out)
+    if out.is_dir():
+        raise ParameterError(f"--out = {out}: is a directory; must be a file name such as run.npz")
+    extra = [(o, v) for o, v in (("--write-traffic", args.write_traffic), ("--write-profile", args.write_profile)) if v]
+    for option, value in extra:
+        _output_path(option, value, "file.csv")
     traffic = profile = None
     if args.traffic:
         from . import traffic as traffic_mod
         traffic = traffic_mod.read_csv(args.traffic)
+        plausibility.check_traffic(traffic, str(args.traffic))
     if args.roughness:
         from . import roughness
         profile = roughness.read_csv(args.roughness)
+        plausibility.check_profile(profile, str(args.roughness))
     if traffic is None:
         traffic = simulation.default_traffic(params)
     if profile is None:
         profile = simulation.default_profile(params)
-    out = Path(args.out)
-    if out.exists() and out.is_dir():
-        raise VbiError(f"--out {out}: is a directory; give a file name such as run.npz")
+    ns = simulation.n_samples(params, traffic, args.duration)
+    n_ch = len(params.instrumented.positions_m) + 2 * len(params.bridge_x_m)
+    plausibility.check_record_size(ns, n_ch, "--duration" if args.duration else "record length (s)",
+                                   args.duration or round((ns - 1) * params.integration.dt_s, 6))
     progress = (not args.quiet) and sys.stderr.isatty()
     t0 = time.perf_counter()
     rec = simulation.simulate(params, traffic, profile, duration_s=args.duration, progress=progress)
     elapsed = time.perf_counter() - t0
-    # everything is computed: now write
-    if args.write_traffic:
-        from . import traffic as traffic_mod
-        traffic_mod.write_csv(traffic, args.write_traffic)
-    if args.write_profile:
-        from . import roughness
-        roughness.write_csv(profile, args.write_profile)
-    path = rec.save(out)
+    written: list[Path] = []  # everything is computed: now write, and undo on failure
+    try:
+        written.append(rec.save(out))
+        if args.write_traffic:
+            from . import traffic as traffic_mod
+            written.append(Path(traffic_mod.write_csv(traffic, args.write_traffic) or args.write_traffic))
+        if args.write_profile:
+            from . import roughness
+            written.append(Path(roughness.write_csv(profile, args.write_profile) or args.write_profile))
+    except BaseException:
+        for p in written:
+            p.unlink(missing_ok=True)
+        raise
     if not args.quiet:
-        print(f"vbi: wrote {path}: {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration_s:.1f} s), "
+        print(f"vbi: wrote {written[0]}: {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration_s:.1f} s), "
               f"{rec.vehicle_acc.shape[1]} instrumented vehicles, {len(traffic)} moving vehicles, "
               f"roughness {params.roughness.iso_class}, seed {params.seed}; {elapsed:.1f} s", file=sys.stderr)
     return 0
@@ -125,7 +149,8 @@ def _cmd_identify(args) -> int:
     a RUN.npz); write --out.  Everything is read and checked before anything is written."""
     from .oma.noise import check_noise_levels
     from .oma.settings import load_settings
-    validate.integer("--seed", args.seed, lo=0, none=True)
+    if args.seed is not None:
+        validate.integer("--seed", args.seed, lo=0)
     levels = None if args.noise is None else check_noise_levels(args.noise, "--noise")
     out = None if args.out is None else _output_path("--out", args.out, "table.csv")
     settings = load_settings(args.settings)
@@ -144,7 +169,13 @@ def _cmd_identify(args) -> int:
         if args.params:
             from .parameters import load
             params = load(args.params)
-        rec = fieldio.read_record(path, sensor_x_m=args.sensor_x)
+        rec = fieldio.read_record(path)
+        if args.sensor_x is not None:
+            try:
+                rec = rec.with_positions(args.sensor_x)
+            except ParameterError:
+                validate.fail("--sensor-x", args.sensor_x, f"{rec.acc.shape[1]} finite positions in metres, one per "
+                              f"channel of {path} ({', '.join(rec.names)})")
         table = identify_field(rec, settings=settings, params=params, noise_levels=levels, seed=args.seed,
                                vehicle_band_hz=args.vehicle_band, methods=args.methods)
     if study or args.paper:

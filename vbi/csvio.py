@@ -59,14 +59,15 @@ def read_table(path: str | os.PathLike, expected: tuple[str, ...], what: str
         The file (UTF-8, an optional byte-order mark allowed; read with
         :func:`vbi.files.read_text`).
     expected : tuple of str
-        The column names; the header must hold each exactly once, in any order.
+        The column names; the header must hold each exactly once, in any order and any
+        letter case (``stiffness_N_m`` is ``stiffness_n_m``).
     what : str
         What the table is, for messages (``"traffic"``, ``"profile"``).
 
     Returns
     -------
     header : list of str
-        The column names in file order.
+        The column names in file order, spelled as in ``expected``.
     rows : list of (int, list of str)
         Each non-blank row after the header: its line number and its fields, stripped
         of surrounding white space.
@@ -87,12 +88,15 @@ def read_table(path: str | os.PathLike, expected: tuple[str, ...], what: str
     want = ", ".join(expected)
     if not table:
         raise InputFileError(f"{path}: empty file; expected a header line with columns {want}")
-    (hline, header), rows = table[0], table[1:]
-    for name in header:
+    (hline, raw), rows = table[0], table[1:]
+    canonical = {e.casefold(): e for e in expected}  # names match case-insensitively (stiffness_N_m)
+    header = [canonical.get(name.casefold(), name) for name in raw]
+    for name, given in zip(header, raw):
         if name not in expected:
-            raise InputFileError(f"{path}, line {hline}: unknown column {name!r}; expected columns {want}")
+            raise InputFileError(f"{path}, line {hline}: unknown column {given!r}; expected columns {want} "
+                                 "(any letter case)")
         if header.count(name) > 1:
-            raise InputFileError(f"{path}, line {hline}: column {name!r} appears twice; expected columns {want}")
+            raise InputFileError(f"{path}, line {hline}: column {given!r} appears twice; expected columns {want}")
     for name in expected:
         if name not in header:
             raise InputFileError(f"{path}, line {hline}: missing column {name!r}; expected columns {want}")

@@ -22,6 +22,7 @@ import yaml
 
 from . import validate as v
 from .errors import ParameterError
+from .plausibility import check_parameters
 # read_yaml / yaml_load live in vbi.files; imported here for load() and parse_assignment()
 from .files import read_yaml, yaml_load
 # the sections' classes are used (and imported by other modules) from here
@@ -88,6 +89,7 @@ class Parameters:
             source=source,
         )
         params._check_consistency()
+        check_parameters(params)  # physical plausibility (stated bounds)
         return params
 
     def _check_consistency(self) -> None:
