@@ -341,7 +341,7 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     rows = read_table_csv(out)
     assert {r["noise_level"] for r in rows} == {0.0}
     labels = [r["mode"] for r in rows]
-    assert labels[:4] == ["peak 1", "peak 2", "peak 3", "peak 4"]
+    assert labels[:4] == ["P1", "P2", "P3", "P4"]
     f = [r["frequency_hz"] for r in rows]
     assert f == sorted(f) and abs(f[0] - 0.6) < 0.15          # the car's own mode is reported, not excluded
     for f_ref in (3.896, 14.95, 31.61):                         # the three bridge modes are among the peaks
@@ -353,7 +353,7 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     assert sum(l.split()[:2] == ["vehicle", "vehicle"] for l in text.splitlines()) == 1
     # without positions: channel numbers; with --params, positions must come from somewhere
     code, _, err = run(["identify", str(csv_path), "--params", PAPER, "--sensor-x", "1", "2"], capsys)
-    assert code == 2 and "--sensor-x = [1.0, 2.0]" in err and "3 finite positions" in err
+    assert code == 2 and "--sensor-x = [1, 2]" in err and "3 finite positions" in err
 
 
 @pytest.mark.parametrize("argv, words", [

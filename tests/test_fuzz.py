@@ -157,7 +157,7 @@ OTHER_CASES = [
     (["identify", "{in}/run.npz", "--settings", "{in}/settings_dup.yaml"], ["settings_dup.yaml", "noise"]),
     (["identify", "{in}/run.npz", "--settings", "{in}/nope.yaml"], ["nope.yaml"]),
     (["identify", "{in}/run.npz", "--paper", "{in}/nope.yaml"], ["nope.yaml"]),
-    (["identify", "{in}/run.csv", "--sensor-x", "1", "2"], ["--sensor-x = [1.0, 2.0]", "3 finite positions"]),
+    (["identify", "{in}/run.csv", "--sensor-x", "1", "2"], ["--sensor-x = [1, 2]", "3 finite positions"]),
     (["identify", "{in}/run.csv", "--sensor-x", "1", "2", "nan"], ["--sensor-x", "nan", "finite"]),
     (["identify", "{in}/run.csv", "--vehicle-band", "2", "1"], ["--vehicle-band = [2, 1]"]),
     (["identify", "{in}/run.csv", "--vehicle-band", "-1", "1"], ["--vehicle-band[0] = -1"]),

@@ -12,8 +12,8 @@ with ``params``
     so a RUN.npz exported to UFF or CSV and identified with the parameters it was simulated
     with gives the RUN.npz's table.
 without
-    the detected peaks are numbered (``peak 1``, ``peak 2`` ... in frequency order) and reported
-    with their shapes; no band is set aside unless ``vehicle_band_hz`` is given; the default noise
+    the detected peaks are numbered (``P1``, ``P2`` ... in frequency order, the study
+    layer's labels) and reported with their shapes; no band is set aside unless ``vehicle_band_hz`` is given; the default noise
     level is 0 (a measured record carries its own noise).
 
 :func:`format_field` prints the result as plain text (the CLI's output for field records).
@@ -95,7 +95,7 @@ def identify_field(record: FieldRecord, *, settings: Settings, params=None,
     -------
     IdentificationTable
         As :func:`vbi.oma.study.identify_levels`; without reference, detected peaks are
-        labelled ``peak 1``, ``peak 2`` ... per noise level.
+        labelled ``P1``, ``P2`` ... per noise level.
     """
     kw = check_methods(methods)
     if seed is not None:
@@ -127,7 +127,7 @@ def identify_field(record: FieldRecord, *, settings: Settings, params=None,
 
 
 def number_peaks(table: IdentificationTable) -> IdentificationTable:
-    """The table with its ``unmatched`` rows labelled ``peak 1``, ``peak 2`` ... per noise level
+    """The table with its ``unmatched`` rows labelled ``P1``, ``P2`` ... per noise level
     (and method), in frequency order."""
     count: dict[tuple, int] = {}
     rows = []
@@ -135,7 +135,7 @@ def number_peaks(table: IdentificationTable) -> IdentificationTable:
         if r.mode == "unmatched":
             key = (r.noise_level, getattr(r, "method", None))
             count[key] = count.get(key, 0) + 1
-            r = dataclasses.replace(r, mode=f"peak {count[key]}")
+            r = dataclasses.replace(r, mode=f"P{count[key]}")
         rows.append(r)
     return dataclasses.replace(table, rows=tuple(rows))
 
