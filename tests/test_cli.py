@@ -146,9 +146,8 @@ def test_identify_prints_tables_and_writes_csv(tmp_path, capsys):
     run_npz = paper_like_record(tmp_path / "run.npz")
     out = tmp_path / "table.csv"
     code, text, err = run(["identify", str(run_npz), "--noise", "0", "0.3", "--out", str(out)], capsys)
-    assert code == 0 and err == ""
-    assert "Table 6" in text and "Table 7" in text and "Parked vehicle" in text
-    assert text.rstrip().endswith(f"wrote {out}")
+    assert code == 0 and err == f"vbi: wrote {out}\n"  # data on stdout, the message on stderr
+    assert "Table 6" in text and "Table 7" in text and "Parked vehicle" in text and "wrote" not in text
     rows = read_table_csv(out)
     modes = {(r["noise_level"], r["mode"]): r for r in rows}
     for lvl in (0.0, 0.3):
@@ -320,7 +319,7 @@ def test_export_then_identify_gives_the_run_npz_table(tmp_path, capsys, fmt):
     assert code == 0
     code, text, err = run(["identify", str(exported), "--params", PAPER, *levels,
                            "--out", str(tmp_path / "b.csv")], capsys)
-    assert code == 0 and err == "" and "parked vehicle (rest test" in text
+    assert code == 0 and err.startswith("vbi: wrote ") and "parked vehicle (rest test" in text
     a, b = (tmp_path / "a.csv").read_text(), (tmp_path / "b.csv").read_text()
     assert a == b and a.count("\n") > 6
 
@@ -336,7 +335,7 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     csv_path.write_text("\n".join(lines) + "\n")
     out = tmp_path / "t.csv"
     code, text, err = run(["identify", str(csv_path), "--sensor-x", "7.5", "15", "22.5", "--out", str(out)], capsys)
-    assert code == 0 and err == ""
+    assert code == 0 and err == f"vbi: wrote {out}\n"
     assert "no vehicle band set aside" in text and "(left, mid, right)" in text
     rows = read_table_csv(out)
     assert {r["noise_level"] for r in rows} == {0.0}

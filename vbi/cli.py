@@ -83,11 +83,9 @@ def _cmd_simulate(args) -> int:
     if args.traffic:
         from . import traffic as traffic_mod
         traffic = traffic_mod.read_csv(args.traffic)
-        plausibility.check_traffic(traffic, str(args.traffic))
     if args.roughness:
         from . import roughness
         profile = roughness.read_csv(args.roughness)
-        plausibility.check_profile(profile, str(args.roughness))
     if traffic is None:
         traffic = simulation.default_traffic(params)
     if profile is None:
@@ -186,9 +184,9 @@ def _cmd_identify(args) -> int:
         text = format_field(table, rec.names)
     if out is not None:
         table.to_csv(out)
-    sys.stdout.write(text)
+    sys.stdout.write(text)  # data on stdout, messages on stderr
     if out is not None:
-        print(f"wrote {out}")
+        print(f"vbi: wrote {out}", file=sys.stderr)
     return 0
 
 

@@ -13,8 +13,9 @@ with ``params``
     with gives the RUN.npz's table.
 without
     the detected peaks are numbered (``P1``, ``P2`` ... in frequency order, the study
-    layer's labels) and reported with their shapes; no band is set aside unless ``vehicle_band_hz`` is given; the default noise
-    level is 0 (a measured record carries its own noise).
+    layer's labels) and reported with their shapes; no band is set aside unless
+    ``vehicle_band_hz`` is given; the default noise level is 0 (a measured record carries its
+    own noise).
 
 :func:`format_field` prints the result as plain text (the CLI's output for field records).
 """
@@ -104,6 +105,9 @@ def identify_field(record: FieldRecord, *, settings: Settings, params=None,
         seed = int(params.seed)
     if noise_levels is None:
         noise_levels = settings.noise_levels if params is not None else (0.0,)
+    if seed is None and any(level > 0 for level in noise_levels):
+        validate.fail("--noise", list(noise_levels), "levels of 0 only, or give --seed N (or --params, whose seed "
+                      "is used): added noise needs a seed to be reproducible")
     band = None if vehicle_band_hz is None else validate.pair("--vehicle-band", list(vehicle_band_hz), lo=0.0, order="<",
                                                                 names=("F1", "F2"))
     if band is not None and not band[0] < band[1] < record.fs_hz / 2:

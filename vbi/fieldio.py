@@ -245,7 +245,8 @@ def read_csv(path: str | os.PathLike, *, deck: bool = False) -> FieldRecord:
     if bad:
         raise _csv_scan(path, header)
     if table.shape[0] < 2:
-        raise InputFileError(f"{path}: {table.shape[0]} samples; a record needs many")
+        raise InputFileError(f"{path}: {table.shape[0]} sample rows; a record needs at least 2 "
+                             "(and, to be identified, minutes of them)")
     fs, k = _uniform_rate(table[:, 0], str(path))
     if k is not None:
         line = next(ln for i, (ln, _) in enumerate(_csv_rows(path)) if i == k)

@@ -22,7 +22,7 @@ import yaml
 
 from . import validate as v
 from .errors import ParameterError
-from .plausibility import check_parameters
+from .plausibility import check_data, check_parameters
 # read_yaml / yaml_load live in vbi.files; imported here for load() and parse_assignment()
 from .files import read_yaml, yaml_load
 # the sections' classes are used (and imported by other modules) from here
@@ -79,6 +79,9 @@ class Parameters:
         # "vbi_version" is written into records next to the parameters; it is not a parameter
         d = v.mapping("", d, ("bridge", "instrumented", "traffic", "road", "roughness", "integration", "record",
                               "seed"), optional=("vbi_version", "drive_by"))
+        # physical plausibility (stated bounds): upper bounds first, so that an absurd value is
+        # named itself rather than through a cross-check it breaks (n_max_cycles_m = 1e300)
+        check_data(d, upper_only=True)
         bridge = Bridge.from_dict(d["bridge"])
         params = cls(
             bridge=bridge,
@@ -93,7 +96,7 @@ class Parameters:
             source=source,
         )
         params._check_consistency()
-        check_parameters(params)  # physical plausibility (stated bounds)
+        check_parameters(params)  # and every bound once the sections have checked their domains
         return params
 
     def _check_consistency(self) -> None:
@@ -138,7 +141,14 @@ def load(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Parame
         raise ParameterError(f"{path}: must hold a mapping of parameter sections")
     if overrides:
         data = _apply(data, overrides)
-    return Parameters.from_dict(data, source=str(path))
+    try:
+        return Parameters.from_dict(data, source=str(path))
+    except ParameterError as exc:
+        # a key missing from (or unknown to) the file: say which file
+        text = str(exc)
+        if ("missing key" in text or "unknown key" in text) and not text.startswith(("--set", str(path))):
+            raise ParameterError(f"{path}: {text}") from None
+        raise
 
 
 def default_path() -> Path:

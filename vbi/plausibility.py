@@ -39,7 +39,7 @@ simulation cache's default cap: a larger record could not be cached).
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -77,19 +77,32 @@ MAX_ROAD_HEIGHT_M = 1.0
 MAX_RECORD_BYTES = 2 * 10**9
 
 
-def _check(path: str, value: Any, lo: float, hi: float, why: str, error=ParameterError) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return
-    if not lo <= value <= hi:
-        v.fail(path, value, f"a number{_bounds(lo, hi)} (plausibility bound: {why})", error=error)
+def _check(path: str, value: Any, lo: float, hi: float, why: str, upper_only: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+        return  # not a number: the section's own validation names it
+    if (value > hi) if upper_only else not lo <= value <= hi:
+        v.fail(path, value, f"a number{_bounds(lo, hi)} (plausibility bound: {why})")
 
 
 def _bounds(lo: float, hi: float) -> str:
     return v.bounds_text(lo, hi if math.isfinite(hi) else None)
 
 
-def check_data(data: Any, path: str = "") -> None:
-    """Check every key of :data:`BOUNDS` in a nested mapping (a parameter set as plain data)."""
+def check_data(data: Any, path: str = "", upper_only: bool = False) -> None:
+    """Check every key of :data:`BOUNDS` in a nested mapping (a parameter set as plain data).
+
+    Values that are not numbers (or NaN) are skipped: the mathematical validation of the
+    parameter sections reports them.  :meth:`vbi.parameters.Parameters.from_dict` calls it
+    twice: with ``upper_only`` before the sections are built (an absurdly large value is named
+    itself, not through a cross-check it breaks: ``n_max_cycles_m = 1e300`` is not reported as
+    a bad ``grid_step_m``; a negative one is left to the section, which says "> 0"), and in full
+    (:func:`check_parameters`) once they are.
+
+    Raises
+    ------
+    ParameterError
+        ``"<key path> = <value>: must be a number >= lo and <= hi (plausibility bound: why)"``.
+    """
     if isinstance(data, Mapping):
         for k, x in data.items():
             sub = v.join(path, str(k)) if path else str(k)
@@ -97,12 +110,12 @@ def check_data(data: Any, path: str = "") -> None:
                 lo, hi, why = BOUNDS[str(k)]
                 items = x.items() if isinstance(x, Mapping) else enumerate(x) if isinstance(x, (list, tuple)) else None
                 if items is None:
-                    _check(sub, x, lo, hi, why)
+                    _check(sub, x, lo, hi, why, upper_only)
                 else:
                     for i, y in items:
-                        _check(v.join(sub, i), y, lo, hi, why)
+                        _check(v.join(sub, i), y, lo, hi, why, upper_only)
             else:
-                check_data(x, sub)
+                check_data(x, sub, upper_only)
 
 
 def check_parameters(params) -> None:
@@ -121,26 +134,41 @@ def _plain(o: Any) -> Any:
 
 
 def _array_bounds(where: str, name: str, a: np.ndarray, lo: float, hi: float, why: str,
-                  first_line: int | None) -> None:
+                  lines: Sequence[int] | None) -> None:
     bad = np.flatnonzero(~((a >= lo) & (a <= hi)))
     if bad.size:
         i = int(bad[0])
-        at = f"{where}, {name}[{i}]" if first_line is None else f"{where}, line {first_line + i}, {name}"
+        at = f"{where}, {name}[{i}]" if lines is None else f"{where}, line {lines[i]}, {name}"
         v.fail(at, float(a[i]), f"a number{_bounds(lo, hi)} (plausibility bound: {why})", error=InputFileError)
 
 
-def check_traffic(traffic, where: str = "traffic", first_line: int | None = None) -> None:
-    """Every vehicle of a :class:`vbi.traffic.Traffic` within :data:`BOUNDS` (``first_line``:
-    the file line of vehicle 0, to name lines instead of indices)."""
+def check_traffic(traffic, where: str = "traffic", lines: Sequence[int] | None = None) -> None:
+    """Every vehicle of a :class:`vbi.traffic.Traffic` within :data:`BOUNDS`.
+
+    Parameters
+    ----------
+    traffic : vbi.traffic.Traffic
+        The vehicles.
+    where : str
+        What they are, for the message (the file name).
+    lines : sequence of int, optional
+        The file line of each vehicle (messages then name lines instead of indices).
+
+    Raises
+    ------
+    InputFileError
+        ``"<where>, line <n>, speed_m_s = 1e-09: must be a number >= 0.5 ..."``.
+    """
     for name in ("speed_m_s", "body_mass_kg", "stiffness_n_m", "damping_n_s_m", "wheel_mass_kg"):
         lo, hi, why = BOUNDS[name]
-        _array_bounds(where, name, np.asarray(getattr(traffic, name), dtype=float), lo, hi, why, first_line)
+        _array_bounds(where, name, np.asarray(getattr(traffic, name), dtype=float), lo, hi, why, lines)
 
 
-def check_profile(profile, where: str = "profile", first_line: int | None = None) -> None:
-    """Road heights of a :class:`vbi.roughness.Profile` within +-:data:`MAX_ROAD_HEIGHT_M`."""
+def check_profile(profile, where: str = "profile", lines: Sequence[int] | None = None) -> None:
+    """Road heights of a :class:`vbi.roughness.Profile` within +-:data:`MAX_ROAD_HEIGHT_M`
+    (``where`` and ``lines`` as for :func:`check_traffic`)."""
     _array_bounds(where, "r_m", np.asarray(profile.r_m, dtype=float), -MAX_ROAD_HEIGHT_M, MAX_ROAD_HEIGHT_M,
-                  "road profile heights, m", first_line)
+                  "road profile heights, m", lines)
 
 
 def check_record_size(n_samples: int, n_channels: int, path: str = "duration_s", duration_s: float | None = None,

@@ -319,4 +319,7 @@ def read_csv(path: str | os.PathLike) -> Profile:
         x[k] = number(path, ln, "x_m", row[cx])
         r[k] = number(path, ln, "r_m", row[cr])
     _check_grid(x, r, str(path), lambda f, i: f"{path}, line {lines[i]}, {f}")
-    return Profile(x, r)
+    profile = Profile(x, r)
+    from .plausibility import check_profile
+    check_profile(profile, str(path), lines)  # |r| <= 1 m: larger heights swamp the model's round-off
+    return profile

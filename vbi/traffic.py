@@ -304,7 +304,10 @@ def read_csv(path: str | os.PathLike) -> Traffic:
         cols[f] = vals
     _check_values(cols, lambda f, i: f"{path}, line {lines[i]}, {'class' if f == 'vehicle_class' else f}",
                   str(path), lambda i: f"line {lines[i]}")
-    return Traffic(**cols)
+    traffic = Traffic(**cols)
+    from .plausibility import check_traffic
+    check_traffic(traffic, str(path), lines)  # stated physical bounds (a speed of 1e-9 m/s is no traffic)
+    return traffic
 
 
 
