@@ -146,9 +146,8 @@ def test_identify_prints_tables_and_writes_csv(tmp_path, capsys):
     run_npz = paper_like_record(tmp_path / "run.npz")
     out = tmp_path / "table.csv"
     code, text, err = run(["identify", str(run_npz), "--noise", "0", "0.3", "--out", str(out)], capsys)
-    assert code == 0 and err == ""
-    assert "Table 6" in text and "Table 7" in text and "Parked vehicle" in text
-    assert text.rstrip().endswith(f"wrote {out}")
+    assert code == 0 and err == f"vbi: wrote {out}\n"  # data on stdout, the message on stderr
+    assert "Table 6" in text and "Table 7" in text and "Parked vehicle" in text and "wrote" not in text
     rows = read_table_csv(out)
     modes = {(r["noise_level"], r["mode"]): r for r in rows}
     for lvl in (0.0, 0.3):
@@ -320,7 +319,7 @@ def test_export_then_identify_gives_the_run_npz_table(tmp_path, capsys, fmt):
     assert code == 0
     code, text, err = run(["identify", str(exported), "--params", PAPER, *levels,
                            "--out", str(tmp_path / "b.csv")], capsys)
-    assert code == 0 and err == "" and "parked vehicle (rest test" in text
+    assert code == 0 and err.startswith("vbi: wrote ") and "parked vehicle (rest test" in text
     a, b = (tmp_path / "a.csv").read_text(), (tmp_path / "b.csv").read_text()
     assert a == b and a.count("\n") > 6
 
@@ -336,12 +335,12 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     csv_path.write_text("\n".join(lines) + "\n")
     out = tmp_path / "t.csv"
     code, text, err = run(["identify", str(csv_path), "--sensor-x", "7.5", "15", "22.5", "--out", str(out)], capsys)
-    assert code == 0 and err == ""
+    assert code == 0 and err == f"vbi: wrote {out}\n"
     assert "no vehicle band set aside" in text and "(left, mid, right)" in text
     rows = read_table_csv(out)
     assert {r["noise_level"] for r in rows} == {0.0}
     labels = [r["mode"] for r in rows]
-    assert labels[:4] == ["peak 1", "peak 2", "peak 3", "peak 4"]
+    assert labels[:4] == ["P1", "P2", "P3", "P4"]
     f = [r["frequency_hz"] for r in rows]
     assert f == sorted(f) and abs(f[0] - 0.6) < 0.15          # the car's own mode is reported, not excluded
     for f_ref in (3.896, 14.95, 31.61):                         # the three bridge modes are among the peaks
@@ -353,7 +352,7 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     assert sum(l.split()[:2] == ["vehicle", "vehicle"] for l in text.splitlines()) == 1
     # without positions: channel numbers; with --params, positions must come from somewhere
     code, _, err = run(["identify", str(csv_path), "--params", PAPER, "--sensor-x", "1", "2"], capsys)
-    assert code == 2 and "sensor_x_m" in err and "3 finite positions" in err
+    assert code == 2 and "--sensor-x = [1, 2]" in err and "3 finite positions" in err
 
 
 @pytest.mark.parametrize("argv, words", [
