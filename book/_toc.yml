@@ -8,4 +8,7 @@ chapters:
   - file: 03_roughness
   - file: 04_identification_ideal
   - file: 05_noise_sweep
+  - file: 07_parking_duration
+  - file: 09_sensors
+  - file: 11_conclusions
   - file: api

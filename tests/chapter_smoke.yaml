@@ -18,3 +18,10 @@
   noise_levels: [0.1]
   methods: [fdd, ssi]
   jobs: 1
+11_conclusions.ipynb:
+  n_seeds: 2
+  classes: [A]
+  durations_s: [60, 240]
+  noise_levels: [0.1]
+  methods: [fdd, ssi]
+  jobs: 1

@@ -47,16 +47,6 @@ def test_vehicles_passed_counts_exits_up_to_and_including_t():
     assert D.vehicles_passed(t_off, [0.5, 1.0, 3.0, 9.9, 10.0, 99.0]).tolist() == [0, 1, 3, 4, 5, 5]
 
 
-@pytest.mark.parametrize("k, n, lo, hi", [(8, 10, 0.4902, 0.9433), (0, 20, 0.0, 0.1611),
-                                          (20, 20, 0.8389, 1.0), (10, 20, 0.2993, 0.7007)])
-def test_wilson_interval_known_values(k, n, lo, hi):
-    # Wilson (1927) 95 % score intervals, e.g. Newcombe (1998) Table I: 8/10 -> 0.4902-0.9433
-    a, b = D.wilson_interval(k, n)
-    assert a == pytest.approx(lo, abs=1e-4) and b == pytest.approx(hi, abs=1e-4)
-    with pytest.raises(ParameterError, match="successes = 11"):
-        D.wilson_interval(11, 10)
-
-
 def test_longest_prefix_is_the_record_identified_with_the_same_noise(record, settings):
     ref = known_reference()
     rows = D.identify_prefixes(record, FS, SENSOR_X, durations_s=[100.0, 1e4], settings=settings, reference=ref,
@@ -98,7 +88,7 @@ def test_summarise_and_shortest_duration():
     iii = {d["duration_s"]: d for d in s if d["mode"] == "III"}
     assert sorted(iii) == [60.0, 120.0, 240.0, 1440.0]
     assert iii[60.0]["probability"] == 0.5 and iii[120.0]["probability"] == 0.95 and iii[120.0]["n"] == 20
-    assert (iii[60.0]["ci_low"], iii[60.0]["ci_high"]) == pytest.approx(D.wilson_interval(10, 20))
+    assert (iii[60.0]["ci_low"], iii[60.0]["ci_high"]) == pytest.approx((0.2993, 0.7007), abs=1e-4)  # Wilson 10/20
     assert iii[1440.0]["mean_duration_s"] == 1431.0
     assert iii[60.0]["frequency_error_median"] == pytest.approx(0.045)  # seeds 0..9 hit: 0.00 ... 0.09
     assert D.shortest_duration(s, roughness_class="A", noise_level=0.1) == 120.0
@@ -123,23 +113,6 @@ def test_inspection_file_loads_and_bad_entries_are_named(tmp_path):
             I.load_inspection(p)
 
 
-def test_run_caches_each_item_and_keeps_order(tmp_path, monkeypatch):
-    calls = []
-
-    def fake(item):
-        calls.append(item["seed"])
-        return {"seed": item["seed"], "duration_rows": [{"seed": item["seed"]}]}
-    monkeypatch.setattr(I, "analyse_seed", fake)
-    work = [{"seed": s, "x": [1, 2]} for s in (3, 1, 2)]
-    out = I.run(work, jobs=1, directory=tmp_path)
-    assert [r["seed"] for r in out] == [3, 1, 2] and calls == [3, 1, 2]
-    assert len(list(tmp_path.glob("*.json"))) == 3
-    again = I.run(work + [{"seed": 4, "x": [1, 2]}], jobs=1, directory=tmp_path)
-    assert calls == [3, 1, 2, 4] and [r["seed"] for r in again] == [3, 1, 2, 4]
-    assert I.rows(again, "duration_rows") == [{"seed": s} for s in (3, 1, 2, 4)]
-    assert I.item_key(work[0]) != I.item_key(dict(work[0], x=[1, 3]))
-
-
 def test_summaries_round_trip(tmp_path):
     assert I.read_summary("07_x", tmp_path) is None
     I.write_summary("07_x", {"a": np.float64(1.5), "b": [1, None]}, tmp_path)
@@ -153,7 +126,7 @@ def test_one_short_seed_end_to_end(tmp_path):
     work = I.items(c, classes=["A"], seeds=[7], durations_s=[60.0, 120.0], noise_levels=[0.1], methods=["fdd", "ssi"])
     for it in work:  # a short record: 80 vehicles
         it["params"]["traffic"]["n_vehicles"] = 80
-    (res,) = I.run(work, jobs=1, directory=tmp_path)
+    (res,) = I.run(work, jobs=1, cache_dir=tmp_path)
     assert res["seed"] == 7 and res["n_vehicles"] == 80 and res["record_duration_s"] > 120
     d = res["duration_rows"]
     assert len(d) == 2 * 1 * 2 * 3 and {r["method"] for r in d} == {"fdd", "ssi"}
@@ -164,4 +137,5 @@ def test_one_short_seed_end_to_end(tmp_path):
     assert s == set(c.sensor["presets"])
     assert len(res["density_rows"]) == 3 * len(c.sensor["densities_ug_rthz"])
     assert len(res["dynamic_range"]["required_db"]) == 3
-    assert (I.run(work, jobs=1, directory=tmp_path)[0]) == res  # cache hit
+    assert len(list((tmp_path / "montecarlo").glob("*.pkl"))) == 1
+    assert I.run(work, jobs=1, cache_dir=tmp_path)[0] == res  # read back from the cache

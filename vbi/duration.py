@@ -18,13 +18,12 @@ identified on its own, as if the test had stopped at ``T``:
 
 :func:`identify_prefixes` gives one :class:`DurationRow` per (duration, noise level, method,
 mode); :func:`summarise` turns the rows of many seeds into detection probabilities with 95 %
-Wilson intervals and error percentiles; :func:`shortest_duration` answers the chapter's question.
+Wilson intervals (:func:`vbi.oma.montecarlo_stats.wilson_interval`) and error percentiles; :func:`shortest_duration` answers the chapter's question.
 
 References
 ----------
 Ercolessi, Fabbrocino & Rainieri (2021), Infrastructures 6(3) 39: Section 3.1 (the record's
 length, 0.06 Hz resolution), Section 4 (record duration and frequency resolution).
-Wilson, E. B. (1927), J. Am. Stat. Assoc. 22(158) 209-212.
 """
 from __future__ import annotations
 
@@ -39,13 +38,13 @@ from . import validate
 from .errors import ParameterError
 from .oma.efdd import efdd
 from .oma.fdd import mac, sensor_positions
+from .oma.montecarlo_stats import wilson_interval
 from .oma.noise import add_noise, check_noise_levels
 from .oma.settings import Settings
 from .oma.ssi import ssi_cov
 from .oma.study import ReferenceModes, identify_levels, match_modes
 
 METHODS = ("fdd", "efdd", "ssi")
-Z95 = 1.959963984540054  # standard normal quantile of 0.975
 
 
 def prefix_samples(n_samples: int, fs_hz: float, durations_s: Any) -> np.ndarray:
@@ -235,28 +234,6 @@ def identify_prefixes(x: Any, fs_hz: float, sensor_x_m: Any, *, durations_s: Any
                         reference_damping=zref[k], seed=lab.get("seed"), roughness_class=lab.get("roughness_class"),
                         **_estimate(f, reference.frequencies_hz[k], shape, reference.shapes[k], zeta, zref[k])))
     return rows
-
-
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (default 95 %).
-
-    Parameters
-    ----------
-    successes, n : int
-        Successes among ``n`` trials (``0 <= successes <= n``, ``n >= 1``).
-    z : float
-        Standard normal quantile (1.96 for 95 %).
-
-    Returns
-    -------
-    (low, high) : float
-        ``(p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)`` with ``p = successes / n``.
-    """
-    n = validate.integer("n", n, lo=1)
-    k = validate.integer("successes", successes, lo=0, hi=n)
-    p, z2 = k / n, z * z
-    centre, half = p + z2 / (2 * n), z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    return max(0.0, (centre - half) / (1 + z2 / n)), min(1.0, (centre + half) / (1 + z2 / n))
 
 
 _GROUP = ("roughness_class", "noise_level", "method", "mode", "duration_s")

@@ -4,10 +4,10 @@ Chapters 7 (how long to park) and 9 (which sensor) ask different questions of th
 and chapter 11 collects their answers.  :func:`analyse_seed` simulates one (road class, seed)
 once and runs both analyses on the record in one pass -- the duration study of
 :mod:`vbi.duration` and the sensor study of :mod:`vbi.sensor_study` -- returning plain data of a
-few kB.  :func:`run` fans the seeds out over processes and caches each seed's result on disk
-(``<cache>/inspection/<key>.json``, :func:`vbi.cache.cache_dir`), keyed by the SHA-256 of the
-fully resolved item (parameter set, identification settings, sensors, durations, levels,
-methods) and of the package's source, so any chapter asking again reads it back.  Records are
+few kB.  :func:`run` fans the seeds out with :func:`vbi.montecarlo.map_seeds`, which caches each
+seed's result on disk keyed by the fully resolved item (parameter set, identification
+settings, sensors, durations, levels, methods) and the package's source, so any chapter asking
+again reads it back.  Records are
 kept in the simulation cache (:func:`vbi.cache.cached_simulate`) only with
 ``cache_records: true``: a record with its bridge channels is ~52 MB.
 
@@ -18,17 +18,14 @@ roughness, the "p %" noise and the sensor noise are drawn from the seed on indep
 """
 from __future__ import annotations
 
-import concurrent.futures
-import contextlib
-import hashlib
 import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from . import __version__, validate
-from .cache import cache_dir, code_digest
+from . import validate
+from .cache import cache_dir
 from .errors import ParameterError
 from .files import atomic_write, read_yaml
 
@@ -175,25 +172,10 @@ def analyse_seed(item: dict) -> dict:
                               "damping_ratio": zeta}}
 
 
-def source_digest() -> str:
-    """SHA-256 of the code behind a result: this module and every ``vbi`` module it imports,
-    transitively (:func:`vbi.cache.code_digest`), and every ``vbi/oma/*.py``."""
-    h = hashlib.sha256(f"{__version__}|{code_digest('inspection')}".encode())
-    for p in sorted((_PACKAGE / "oma").glob("*.py")):
-        h.update(f"|{p.name}|".encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()
-
-
-def item_key(item: dict, code: str | None = None) -> str:
-    """The cache key of one item: SHA-256 of its JSON and of :func:`source_digest`."""
-    text = json.dumps(item, sort_keys=True, default=str)
-    return hashlib.sha256(f"{code or source_digest()}|{text}".encode()).hexdigest()
-
-
 def run(work: Sequence[dict], *, jobs: int | None = None, cache: bool = True,
-        directory: str | os.PathLike | None = None) -> list[dict]:
-    """:func:`analyse_seed` over ``work`` (:func:`items`), results in the same order.
+        cache_dir: str | os.PathLike | None = None) -> list[dict]:
+    """:func:`analyse_seed` over ``work`` (:func:`items`) by :func:`vbi.montecarlo.map_seeds`
+    (process pool, results in order, each cached on disk by item and code digest), silently.
 
     Parameters
     ----------
@@ -202,36 +184,12 @@ def run(work: Sequence[dict], *, jobs: int | None = None, cache: bool = True,
     jobs : int, optional
         Worker processes; default the usable cores; 1 runs in this process.
     cache : bool
-        Read and write ``<directory>/<key>.json``.
-    directory : path, optional
-        Result folder; default ``<cache_dir()>/inspection``.
+        Read and write the result cache.
+    cache_dir : path, optional
+        Cache root (default :func:`vbi.cache.cache_dir`).
     """
-    folder = Path(directory) if directory is not None else cache_dir() / "inspection"
-    code = source_digest()
-    keys = [item_key(it, code) for it in work]
-    results: list[dict | None] = [None] * len(work)
-    if cache:
-        for i, k in enumerate(keys):
-            f = folder / f"{k}.json"
-            if f.is_file():
-                try:
-                    results[i] = json.loads(f.read_text())
-                except (OSError, ValueError):
-                    results[i] = None  # damaged: recompute
-    todo = [i for i, r in enumerate(results) if r is None]
-    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    jobs = validate.integer("jobs", n if jobs is None else jobs, lo=1)
-    with contextlib.ExitStack() as stack:
-        if jobs == 1 or len(todo) <= 1:
-            fresh = map(analyse_seed, [work[i] for i in todo])
-        else:
-            pool = stack.enter_context(concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo))))
-            fresh = pool.map(analyse_seed, [work[i] for i in todo])
-        for i, r in zip(todo, fresh):  # in order, each written as soon as it is there
-            results[i] = r
-            if cache:
-                atomic_write(folder / f"{keys[i]}.json", json.dumps(r) + "\n")
-    return results
+    from .montecarlo import map_seeds
+    return map_seeds(analyse_seed, list(work), jobs=jobs, progress=False, cache=cache, cache_dir=cache_dir)
 
 
 def rows(results: Sequence[dict], kind: str) -> list[dict]:
