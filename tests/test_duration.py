@@ -118,6 +118,32 @@ def test_summaries_round_trip(tmp_path):
     I.write_summary("07_x", {"a": np.float64(1.5), "b": [1, None]}, tmp_path)
     assert I.read_summary("07_x", tmp_path) == {"a": 1.5, "b": [1, None]}
     assert json.loads(I.summary_path("07_x", tmp_path).read_text())["a"] == 1.5
+    small, full = [{"seed": 1}], [{"seed": 1}, {"seed": 2}]
+    ks, kf = I.work_digest(small), I.work_digest(full)
+    assert ks != kf and I.work_digest([{"seed": 1}]) == ks
+    I.write_summary("07_x", {"n": 1}, tmp_path, key=ks)
+    I.write_summary("07_x", {"n": 2}, tmp_path, key=kf)  # a smoke run does not replace the full one
+    assert I.read_summary("07_x", tmp_path, key=ks) == {"n": 1} and I.read_summary("07_x", tmp_path, key=kf) == {"n": 2}
+    assert I.read_summary("07_x", tmp_path) == {"a": 1.5, "b": [1, None]}
+
+
+def test_each_modes_duration_and_the_mode_that_sets_it():
+    from vbi import field_answers as F
+    results = []
+    for seed in range(20):
+        rows = []
+        for t in (60.0, 120.0, 240.0, 1431.0):
+            need = {"I": 60.0, "II": 120.0, "III": 240.0}  # mode III is found from 240 s on only
+            rows += [_row(seed, t, m, t >= need[m] or seed < 10).to_dict() for m in ("I", "II", "III")]
+            rows += [_row(seed, t, m, m == "I", p=0.3).to_dict() for m in ("I", "II", "III")]
+        results.append({"roughness_class": "A", "seed": seed, "duration_rows": rows})
+    kw = dict(nominal_durations_s=[60, 120, 240, 1440], modes=["I", "II", "III"], probability=0.95)
+    per = F.mode_durations(results, **kw)
+    assert per[("A", 0.1)] == {"I": 60.0, "II": 120.0, "III": 240.0}
+    assert per[("A", 0.3)] == {"I": 60.0, "II": None, "III": None}
+    assert F.limiting_modes(per) == {("A", 0.1): ["III"], ("A", 0.3): ["II", "III"]}
+    both = F.shortest_durations(results, **kw)
+    assert both[("A", 0.1)]["duration_s"] == 240.0 and both[("A", 0.3)] is None
 
 
 @pytest.mark.slow

@@ -6,6 +6,7 @@ figures; they are computed here once from the list of per-seed results that
 
 * :func:`shortest_durations` -- per (road class, noise level), the shortest record that finds
   every mode with the required probability (:func:`vbi.duration.shortest_duration`);
+* :func:`mode_durations` -- the same per mode, and so which mode sets the duration;
 * :func:`equivalent_density` -- the paper's "p %" as ug/sqrt(Hz), mean over seeds;
 * :func:`preset_detection` -- detection counts per (sensor preset, class, mode);
 * :func:`threshold_densities` -- per (class, mode), the largest density of the grid up to
@@ -48,6 +49,26 @@ def shortest_durations(results: Sequence[Mapping], *, nominal_durations_s: Seque
             out[(c, p)] = None if t is None else {
                 "duration_s": t, "vehicles": at[modes[0]]["mean_vehicles"],
                 "probabilities": {m: at[m]["probability"] for m in modes}}
+    return out
+
+
+def mode_durations(results: Sequence[Mapping], *, nominal_durations_s: Sequence[float], modes: Sequence[str],
+                   probability: float, method: str = "fdd") -> dict:
+    """``{(class, level): {mode: T or None}}``: each mode's own shortest duration (the mode alone
+    in :func:`vbi.duration.shortest_duration`; None: no duration of the grid qualifies)."""
+    summary = summarise([d for r in results for d in r["duration_rows"]], nominal_durations_s=nominal_durations_s)
+    return {(c, p): {m: shortest_duration(summary, roughness_class=c, noise_level=p, modes=[m], method=method,
+                                          probability=probability) for m in modes}
+            for c in _classes(results) for p in sorted({d["noise_level"] for d in summary})}
+
+
+def limiting_modes(per_mode: Mapping) -> dict:
+    """``{(class, level): [modes]}``: the modes of :func:`mode_durations` that need the longest
+    record (a mode never found counts as infinitely long); the duration answer is theirs."""
+    out = {}
+    for key, d in per_mode.items():
+        t = {m: math.inf if v is None else v for m, v in d.items()}
+        out[key] = [m for m in d if t[m] == max(t.values())]
     return out
 
 

@@ -18,6 +18,7 @@ roughness, the "p %" noise and the sensor noise are drawn from the seed on indep
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from dataclasses import dataclass
@@ -197,21 +198,30 @@ def rows(results: Sequence[dict], kind: str) -> list[dict]:
     return [r for res in results for r in res[kind]]
 
 
-def summary_path(name: str, directory: str | os.PathLike | None = None) -> Path:
+def work_digest(work: Sequence[dict]) -> str:
+    """A short digest (16 hex digits) of the work items (:func:`items`): which seeds, classes,
+    durations, levels, methods and parameters a summary was computed from.  The package's
+    code does not enter it: a summary stays readable after an unrelated edit."""
+    return hashlib.sha256(json.dumps(list(work), sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def summary_path(name: str, directory: str | os.PathLike | None = None, key: str = "") -> Path:
     """Where a chapter's summary ``name`` (e.g. ``"07_parking_duration"``) is kept:
-    ``<cache_dir()>/summaries/<name>.json``."""
-    return (Path(directory) if directory is not None else cache_dir() / "summaries") / f"{name}.json"
+    ``<cache_dir()>/summaries/<name>[-<key>].json`` (``key``: e.g. :func:`work_digest`, so a
+    small smoke run never replaces the full-size summary)."""
+    folder = Path(directory) if directory is not None else cache_dir() / "summaries"
+    return folder / (f"{name}-{key}.json" if key else f"{name}.json")
 
 
-def write_summary(name: str, data: dict, directory: str | os.PathLike | None = None) -> Path:
+def write_summary(name: str, data: dict, directory: str | os.PathLike | None = None, key: str = "") -> Path:
     """Write a chapter's headline numbers as JSON, atomically (read by the conclusions chapter)."""
     from .csvio import json_text
-    return atomic_write(summary_path(name, directory), json_text(data) + "\n")
+    return atomic_write(summary_path(name, directory, key), json_text(data) + "\n")
 
 
-def read_summary(name: str, directory: str | os.PathLike | None = None) -> dict | None:
+def read_summary(name: str, directory: str | os.PathLike | None = None, key: str = "") -> dict | None:
     """A chapter's summary (:func:`write_summary`), or None if it has not been written."""
-    p = summary_path(name, directory)
+    p = summary_path(name, directory, key)
     try:
         return json.loads(p.read_text())
     except (OSError, ValueError):

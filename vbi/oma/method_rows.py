@@ -81,7 +81,7 @@ def assign_modes(frequencies_hz: Sequence[float], shapes: Any, reference: Refere
     decided before (:func:`match_modes`).
     """
     f = np.asarray(frequencies_hz, dtype=float)
-    shp = np.asarray(shapes, dtype=float).reshape(len(f), -1)
+    shp = np.asarray(shapes, dtype=float).reshape(len(f), -1) if len(f) else np.zeros((0, 0))  # no peaks
     used: set[int] = set()
     out: list[int | None] = []
     for fn, sn in zip(reference.frequencies_hz, reference.shapes):
