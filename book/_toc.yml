@@ -9,4 +9,7 @@ chapters:
   - file: 04_identification_ideal
   - file: 05_noise_sweep
   - file: 06_monte_carlo
+  - file: 07_parking_duration
+  - file: 09_sensors
+  - file: 11_conclusions
   - file: api
