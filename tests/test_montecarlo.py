@@ -133,3 +133,19 @@ def test_tiny_monte_carlo_end_to_end(tmp_path):
             assert abs(e["frequency_error_pct"]) < 1.0 and e["mac"] > 0.99
             if m == "ssi":
                 assert abs(e["damping_error_pp"]) < 0.5
+
+
+def test_study_file_and_its_mistakes(tmp_path):
+    from vbi.errors import VbiError
+    spec = montecarlo_study.load_study()
+    assert len(spec.seeds) >= 50 and spec.seeds[:3] == (1, 2, 3) and set("ABC") <= set(spec.classes)
+    assert spec.noise_levels == (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6) and set(spec.methods) == {"fdd", "efdd", "ssi"}
+    assert montecarlo_study.study_seeds(3) == (1, 2, 3)
+    text = montecarlo_study.default_study_path().read_text()
+    bad = tmp_path / "mc.yaml"
+    bad.write_text(text.replace("methods: [fdd, efdd, ssi]", "methods: [fdd, music]"))
+    with pytest.raises(VbiError, match=r"methods\[1\] = 'music'"):
+        montecarlo_study.load_study(bad)
+    bad.write_text(text.replace("count: 50", "count: 0"))
+    with pytest.raises(VbiError, match="seeds.count = 0"):
+        montecarlo_study.load_study(bad)
