@@ -9,3 +9,18 @@
   noise_levels: [0.0, 0.3]
   duration_s: 120.0
   jobs: 2
+
+07_parking_duration.ipynb:
+  n_seeds: 2
+  classes: [A]
+  durations_s: [60, 240]
+  noise_levels: [0.1]
+  methods: [fdd, ssi]
+  jobs: 1
+09_sensors.ipynb:
+  n_seeds: 2
+  classes: [A]
+  durations_s: [60, 240]
+  noise_levels: [0.1]
+  methods: [fdd, ssi]
+  jobs: 1
