@@ -9,9 +9,8 @@ classes: [A, B, C]               # ISO 8608 road classes (paper: A, B, C)
 noise_levels: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]   # p (0.1 = 10 %): the paper's 0-30 % and beyond
 definitions: [std, peak]         # what p is a fraction of (vbi.oma.noise.noise_sigma): the book's
                                  #   reading and the one that loses mode III earliest (chapter 5)
-methods: [fdd, efdd, ssi]        # FDD frequencies/shapes; EFDD and SSI-cov also damping
-efdd_resolution_hz: 0.02         # EFDD's own line spacing (vbi.oma.efdd: 0.06 Hz is too coarse
-                                 #   for mode I's bell, resolution <= 0.95 zeta f)
+methods: [fdd, efdd, ssi]        # FDD frequencies/shapes; EFDD and SSI-cov also damping (their
+                                 #   settings: parameters/identification.yaml, efdd.* and ssi.*)
 confidence: 0.95                 # Wilson intervals of the detection rates
 cache_records: false             # ASSUMPTION: a record (3 x 3 channels x 714,000 samples) is ~51 MB;
                                  #   150 of them (7.7 GB) do not fit the simulation cache (2 GB cap),

@@ -145,13 +145,26 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _init_worker() -> None:
-    """One BLAS thread per worker: the pool itself uses the cores."""
+def single_blas_thread():
+    """A context in which every BLAS library of the process runs one thread.
+
+    numpy and scipy each bring their own OpenBLAS; ``threadpoolctl`` limits only the libraries
+    already loaded, so ``scipy.linalg`` is imported first.  The study's matrices are small
+    (SSI's Toeplitz is 120 x 120): a multithreaded SVD of it costs ~25 times the CPU of a
+    single-threaded one, and workers running side by side would oversubscribe the cores.
+    """
+    import contextlib
+    import scipy.linalg  # noqa: F401  (loads scipy's BLAS before the limit)
     try:
         from threadpoolctl import threadpool_limits
-        threadpool_limits(1)
     except ImportError:  # pragma: no cover
-        pass
+        return contextlib.nullcontext()
+    return threadpool_limits(1)
+
+
+def _init_worker() -> None:
+    """One BLAS thread per worker (:func:`single_blas_thread`): the pool itself uses the cores."""
+    single_blas_thread().__enter__()
 
 
 def map_seeds(task: Callable[[Any], Any], items: Sequence[Any], *, jobs: int | None = None, progress: bool = True,
@@ -181,8 +194,9 @@ def map_seeds(task: Callable[[Any], Any], items: Sequence[Any], *, jobs: int | N
 
     Notes
     -----
-    The pool forks (Linux) so the workers inherit the imported package; each worker is
-    limited to one BLAS thread (threadpoolctl).  Keys: module docstring.
+    The pool forks (Linux) so the workers inherit the imported package; each worker, and this
+    process while it runs the tasks itself, is limited to one BLAS thread
+    (:func:`single_blas_thread`).  Keys: module docstring.
     """
     items = list(items)
     jobs = usable_cores() if jobs is None else validate.integer("jobs", jobs, lo=1)
@@ -199,8 +213,9 @@ def map_seeds(task: Callable[[Any], Any], items: Sequence[Any], *, jobs: int | N
 
     try:
         if jobs == 1 or len(todo) <= 1:
-            for i in todo:
-                done(i, task(items[i]))
+            with single_blas_thread():
+                for i in todo:
+                    done(i, task(items[i]))
         else:
             ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else None)
             with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx,

@@ -10,7 +10,6 @@ per-seed rows ~30 kB).  The speed comes from linearity in the noise (:func:`seed
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import os
 from pathlib import Path
 from typing import Sequence
@@ -33,7 +32,7 @@ class SeedCase:
     ``params`` and ``settings`` are the nested mappings of the parameter set (seed and road class
     already set) and of the identification settings; ``noise_levels`` (p, 0.1 = 10 %),
     ``definitions`` (:data:`vbi.oma.noise.NOISE_DEFINITIONS`), ``methods`` (:data:`METHODS`),
-    ``efdd_resolution_hz`` (Hz), ``duration_s`` (s, None: the parameter set's) and
+    ``duration_s`` (s, None: the parameter set's) and
     ``cache_record`` (keep the record in :mod:`vbi.cache`).
     """
     params: dict
@@ -41,7 +40,6 @@ class SeedCase:
     noise_levels: tuple
     definitions: tuple
     methods: tuple
-    efdd_resolution_hz: float
     duration_s: float | None = None
     cache_record: bool = False
 
@@ -103,46 +101,40 @@ class _Correlations:
     """SSI-cov from the correlations of the decimated clean record and unit noise, combined for
     any ``sigma``: ``R_y = R_xx + R_xz S + S R_zx + S R_zz S`` (``S = diag(sigma)``)."""
 
-    def __init__(self, a: np.ndarray, z: np.ndarray, fs: float) -> None:
+    def __init__(self, a: np.ndarray, z: np.ndarray, fs: float, options: dict) -> None:
         from .oma import ssi
-        self.opts = {k: v.default for k, v in inspect.signature(ssi.ssi_cov).parameters.items()
-                     if v.default is not inspect.Parameter.empty}
+        self.opts = dict(options)
         q, i = self.opts["decimation"], self.opts["block_rows"]
         both = np.hstack([ssi.decimate(a, q), ssi.decimate(z, q)])
         self.R = ssi.correlations(both, 2 * i - 1)
-        self.m, self.dt = a.shape[1], q / fs
+        self.m, self.fs, self.dt, self.n = a.shape[1], fs, q / fs, both.shape[0]
 
-    def modes(self, sigma: np.ndarray, sensor_x_m):
-        """The SSI-cov modes (:func:`vbi.oma.ssi.ssi_cov` with its defaults) of ``x + sigma z``."""
+    def result(self, sigma: np.ndarray, sensor_x_m):
+        """:func:`vbi.oma.ssi.ssi_cov` (the settings' options, its default band) of ``x + sigma z``."""
+        import dataclasses as dc
         from .oma import ssi, stabilisation as st
-        o, m, R = self.opts, self.m, self.R
-        Ry = _combine(R, m, sigma)
+        o, m = self.opts, self.m
         orders = list(range(o["min_order"], o["max_order"] + 1, o["order_step"]))
-        models = ssi.state_space_models(ssi.block_toeplitz(Ry, o["block_rows"]), m, orders)
+        models = ssi.state_space_models(ssi.block_toeplitz(_combine(self.R, m, sigma), o["block_rows"]), m, orders)
         diagram = st.stabilisation_diagram([ssi.modal_parameters(A, C, self.dt) for A, C in models], orders,
                                            **{k: o[k] for k in ("frequency_tol", "damping_tol", "mac_min",
                                                                 "max_damping")})
         band = (0.0, 0.8 * 0.5 / self.dt if o["decimation"] > 1 else 0.5 / self.dt)
-        return st.select_modes(diagram, band_hz=band, cluster_distance=o["cluster_distance"],
-                               min_cluster_fraction=o["min_cluster_fraction"], sensor_x_m=sensor_x_m)[0]
+        modes, cluster = st.select_modes(diagram, band_hz=band, cluster_distance=o["cluster_distance"],
+                                         min_cluster_fraction=o["min_cluster_fraction"], sensor_x_m=sensor_x_m)
+        return ssi.SsiResult(modes=modes, diagram=dc.replace(diagram, cluster=cluster), fs_hz=self.fs,
+                             n_samples=self.n, settings=dict(o, band_hz=list(band)))
 
 
-def _efdd_at(sp: _Spectra, F, f0: float, s, xs):
-    """EFDD (:func:`vbi.oma.efdd.efdd_mode`) at the ``s1`` maximum within 2 % of ``f0``."""
-    from .oma.efdd import efdd_mode
-    df = F.resolution_hz
-    half = max(1, int(round(0.02 * f0 / df)))
-    c = int(round(f0 / df))
-    lo = max(1, c - half)
-    k0 = lo + int(np.argmax(F.s1[lo:min(len(F.s1) - 1, c + half) + 1]))
-    return efdd_mode(F.frequency_hz, F.s1, F.first_vector, k0, nperseg=sp.nperseg, window=s.window, sensor_x_m=xs)
-
-
-def _row(case_info: dict, p: float, d: str, method: str, mode: str, ref_hz: float, f=None, zeta=None,
-         mac=None) -> dict:
-    return dict(case_info, definition=d, noise_level=float(p), method=method, mode=mode, reference_hz=ref_hz,
-                detected=bool(f is not None and np.isfinite(f)), frequency_hz=np.nan if f is None else float(f),
-                damping_ratio=np.nan if zeta is None else float(zeta), mac=np.nan if mac is None else float(mac))
+def _flat(info: dict, d: str, r) -> dict:
+    """A study row (plain dict) from a :class:`vbi.oma.table.ModeRow` of a reference mode."""
+    def num(v):
+        return np.nan if v is None else float(v)
+    return dict(info, definition=d, noise_level=float(r.noise_level), method=r.method, mode=r.mode,
+                reference_hz=num(r.reference_hz), detected=r.status == "detected",
+                frequency_hz=num(r.frequency_hz) if r.status == "detected" else np.nan,
+                damping_ratio=num(r.damping_ratio) if r.status == "detected" else np.nan,
+                mac=num(r.mac) if r.status == "detected" else np.nan)
 
 
 def seed_study(case: SeedCase) -> list[dict]:
@@ -162,26 +154,27 @@ def seed_study(case: SeedCase) -> list[dict]:
 
     Notes
     -----
-    Noise: one unit noise ``z`` per seed (:func:`_unit_noise`), ``y = x + sigma z`` with
-    ``sigma = p ref_d`` per channel (:func:`vbi.oma.noise.noise_sigma` of definition ``d``): the
-    levels of one seed share their draws (common random numbers), seeds are independent.
-    Everything below is linear in ``sigma``, so each record is transformed once:
-    FDD: the segment spectra ``X`` of ``x`` and ``Z`` of ``z`` are computed once and
-    ``X + sigma Z`` is decomposed (:func:`vbi.oma.fdd.fdd`, equal up to round-off), then the
-    study's detection (:func:`vbi.oma.detection.detect`, :func:`vbi.oma.study.mode_rows`; rest
-    test and vehicle band as :func:`vbi.oma.study.identify_record`).  EFDD
-    (:func:`vbi.oma.efdd.efdd_mode` on an FDD at ``efdd_resolution_hz``) at every mode FDD
-    detected; a status other than ``ok`` counts as not detected.  SSI-cov (defaults of
-    :func:`vbi.oma.ssi.ssi_cov`) from the correlations of the decimated ``x`` and ``z``
-    combined for ``sigma``; the selected mode nearest the reference within the matching
-    tolerance.
+    The identification is the study's (:func:`vbi.oma.study.identify_levels`): FDD and the
+    detection rule, peaks named by the mode-aware rule (band **and** reference-shape MAC above
+    :func:`vbi.oma.thresholds.shape_mac_threshold`, :func:`vbi.oma.method_rows.mode_rows`), EFDD
+    at each named FDD peak (:func:`~vbi.oma.method_rows.efdd_rows`, ``efdd.*`` settings), SSI-cov
+    with the ``ssi.*`` settings, its modes named by the same rule
+    (:func:`~vbi.oma.method_rows.ssi_rows`); the parked vehicle's band excluded.  Only the noise
+    differs (chapter 6): one unit noise ``z`` per seed (:func:`_unit_noise`), ``y = x + sigma z``
+    with ``sigma = p ref_d`` per channel (:func:`vbi.oma.noise.noise_sigma` of definition
+    ``d``): the levels of one seed share their draws (common random numbers), seeds are
+    independent.  Everything before the decompositions is linear in ``sigma``, so each record
+    is transformed once: the segment spectra of ``x`` and ``z`` give every level's PSD matrix
+    (:class:`_Spectra`, equal to :func:`vbi.oma.fdd.fdd` up to round-off), the correlations of
+    the decimated ``x`` and ``z`` every level's SSI input (:class:`_Correlations`).
     """
     from .oma.detection import detect
-    from .oma.fdd import mac as mac_of
+    from .oma.method_rows import efdd_rows, mode_rows, ssi_rows
     from .oma.noise import noise_sigma
     from .oma.rest_test import characterise_vehicle
     from .oma.settings import Settings
-    from .oma.study import mode_rows, reference_modes
+    from .oma.study import reference_modes
+    from .oma.thresholds import shape_mac_threshold
     from .parameters import Parameters
     rec = _record_of(case)
     params = Parameters.from_dict(case.params)
@@ -191,12 +184,16 @@ def seed_study(case: SeedCase) -> list[dict]:
     ref = reference_modes(params.bridge, xs, s.n_reference_modes, sign_min_fraction=s.sign_min_fraction)
     vb = characterise_vehicle(params.instrumented, fs, s.vehicle_duration_s or a.shape[0] / fs, seed=params.seed,
                               settings=s)
+    bands = [vb.band_hz]
+    t_mac = shape_mac_threshold(a.shape[1], s.false_alarm_probability)
+    tol = s.match_relative_tolerance
     z = _unit_noise(params.seed, a.shape)
     sp = _Spectra(a, z, fs, s.resolution_hz, s)
-    sp_e = _Spectra(a, z, fs, case.efdd_resolution_hz, s) if "efdd" in case.methods else None
-    cor = _Correlations(a, z, fs) if "ssi" in case.methods else None
+    same = abs(s.efdd_resolution_hz - s.resolution_hz) < 1e-12
+    sp_e = _Spectra(a, z, fs, s.efdd_resolution_hz, s) if "efdd" in case.methods and not same else sp
+    cor = _Correlations(a, z, fs, s.ssi_options()) if "ssi" in case.methods else None
     info = {"seed": int(params.seed), "roughness_class": params.roughness.iso_class}
-    refs = list(zip(ref.labels, ref.frequencies_hz, ref.shapes))
+    labels = set(ref.labels)
     rows: list[dict] = []
     unit = {d: noise_sigma(a, 1.0, d) for d in case.definitions}     # sigma at p = 1
     for p in case.noise_levels:
@@ -206,28 +203,20 @@ def seed_study(case: SeedCase) -> list[dict]:
                          r["definition"] == case.definitions[0]]
                 continue
             sigma = p * unit[d]
-            ident = detect(sp.fdd(sigma), sensor_x_m=xs, exclusion_bands_hz=[vb.band_hz], **s.detection_options())
-            got = {r.mode: r for r in mode_rows(ident, ref, noise_level=p,
-                                                relative_tolerance=s.match_relative_tolerance)
-                   if r.status == "detected"}
-            F_e = sp_e.fdd(sigma, 1.5 * max(r.frequency_hz for r in got.values())) if sp_e and got else None
-            ssi_modes = cor.modes(sigma, xs) if cor is not None else ()
-            for lab, f_ref, shape in refs:
-                r = got.get(lab)
-                if "fdd" in case.methods:
-                    rows.append(_row(info, p, d, "fdd", lab, f_ref, *((r.frequency_hz, None, r.mac_theory) if r else ())))
-                if "efdd" in case.methods:
-                    m = _efdd_at(sp_e, F_e, r.frequency_hz, s, xs) if r else None
-                    ok = m is not None and m.status == "ok"
-                    rows.append(_row(info, p, d, "efdd", lab, f_ref, *((m.frequency_hz, m.damping_ratio,
-                                                                         mac_of(np.array(m.shape), np.array(shape)))
-                                                                        if ok else ())))
-                if "ssi" in case.methods:
-                    near = [m for m in ssi_modes if abs(m.frequency_hz - f_ref) <= s.match_relative_tolerance * f_ref]
-                    m = min(near, key=lambda m: abs(m.frequency_hz - f_ref)) if near else None
-                    rows.append(_row(info, p, d, "ssi", lab, f_ref, *((m.frequency_hz, m.damping_ratio,
-                                                                       mac_of(np.array(m.shape), np.array(shape)))
-                                                                      if m else ())))
+            F = sp.fdd(sigma)
+            ident = detect(F, sensor_x_m=xs, exclusion_bands_hz=bands, **s.detection_options())
+            named = [r for r in mode_rows(ident, ref, noise_level=p, relative_tolerance=tol, min_mac=t_mac)
+                     if r.mode in labels]
+            out = {"fdd": named}
+            if "efdd" in case.methods:
+                top = max((r.frequency_hz for r in named if r.frequency_hz is not None), default=None)
+                F_e = F if sp_e is sp else (sp_e.fdd(sigma, 1.5 * top) if top is not None else None)
+                out["efdd"] = efdd_rows(named, F_e, ident.resolution_hz, s, xs) if F_e is not None else \
+                    [dataclasses.replace(r, method="efdd") for r in named]
+            if cor is not None:
+                out["ssi"] = [r for r in ssi_rows(cor.result(sigma, xs), ref, bands, noise_level=p,
+                                                  relative_tolerance=tol, min_mac=t_mac) if r.mode in labels]
+            rows += [_flat(info, d, r) for mth in case.methods for r in out[mth]]
     return rows
 
 
@@ -235,14 +224,14 @@ def seed_study(case: SeedCase) -> list[dict]:
 class StudySpec:
     """The Monte Carlo study of ``parameters/montecarlo.yaml``: ``seeds`` (the list),
     ``book_seed``, road ``classes``, ``noise_levels`` (p), ``definitions``, ``methods``,
-    ``efdd_resolution_hz`` (Hz), ``confidence`` (Wilson intervals) and ``cache_records``."""
+    ``confidence`` (Wilson intervals) and ``cache_records`` (the methods' own settings are
+    those of ``parameters/identification.yaml``)."""
     seeds: tuple[int, ...]
     book_seed: int
     classes: tuple[str, ...]
     noise_levels: tuple[float, ...]
     definitions: tuple[str, ...]
     methods: tuple[str, ...]
-    efdd_resolution_hz: float
     confidence: float
     cache_records: bool
 
@@ -258,8 +247,8 @@ def load_study(path: str | os.PathLike | None = None) -> StudySpec:
     from .oma.noise import NOISE_DEFINITIONS, check_noise_levels
     v = validate
     d = v.mapping("montecarlo", read_yaml(path or default_study_path(), "Monte Carlo study file"),
-                  ("seeds", "book_seed", "classes", "noise_levels", "definitions", "methods", "efdd_resolution_hz",
-                   "confidence", "cache_records"))
+                  ("seeds", "book_seed", "classes", "noise_levels", "definitions", "methods", "confidence",
+                   "cache_records"))
     sd = v.mapping("seeds", d["seeds"], ("first", "count"))
     first, count = v.integer("seeds.first", sd["first"], lo=0), v.integer("seeds.count", sd["count"], lo=1)
     if not isinstance(d["cache_records"], bool):
@@ -273,7 +262,6 @@ def load_study(path: str | os.PathLike | None = None) -> StudySpec:
                           enumerate(v.sequence("definitions", d["definitions"], min_length=1))),
         methods=tuple(v.choice(f"methods[{i}]", x, METHODS) for i, x in
                       enumerate(v.sequence("methods", d["methods"], min_length=1))),
-        efdd_resolution_hz=v.positive("efdd_resolution_hz", d["efdd_resolution_hz"]),
         confidence=v.number("confidence", d["confidence"], lo=0.0, hi=1.0, lo_open=True, hi_open=True),
         cache_records=d["cache_records"])
 
@@ -294,7 +282,7 @@ def cases(spec: StudySpec, params, settings, *, seeds: Sequence[int] | None = No
             p = override(params, seed=int(seed), roughness__iso_class=c)
             out.append(SeedCase(params=to_dict(p), settings=settings.to_dict(), noise_levels=spec.noise_levels,
                                 definitions=spec.definitions, methods=spec.methods,
-                                efdd_resolution_hz=spec.efdd_resolution_hz, duration_s=duration_s,
+                                duration_s=duration_s,
                                 cache_record=spec.cache_records))
     return out
 
