@@ -8,4 +8,6 @@ chapters:
   - file: 03_roughness
   - file: 04_identification_ideal
   - file: 05_noise_sweep
+  - file: 08_drive_by
+  - file: 10_damage
   - file: api
