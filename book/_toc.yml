@@ -8,6 +8,7 @@ chapters:
   - file: 03_roughness
   - file: 04_identification_ideal
   - file: 05_noise_sweep
+  - file: 06_monte_carlo
   - file: 08_drive_by
   - file: 10_damage
   - file: api
