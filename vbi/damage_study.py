@@ -39,7 +39,8 @@ class DamageSpec:
 
     ``zones`` maps a name to ``(from_m, to_m)``; ``later_factor`` is the stiffness factor of
     the simulated later test; the model curves run from ``model_lowest`` to 1 by
-    ``model_step``; ``n_seeds`` baseline and ``n_seeds`` later tests per zone and class.
+    ``model_step``; ``n_seeds`` baseline and ``n_seeds`` later tests per zone and class,
+    each identified at ``noise_levels`` by ``methods`` with noise ``definition``.
     """
     zones: dict
     later_factor: float
@@ -47,6 +48,7 @@ class DamageSpec:
     model_step: float
     n_seeds: int
     classes: tuple[str, ...]
+    noise_levels: tuple[float, ...]
     definition: str
     methods: tuple[str, ...]
     report_noise_levels: tuple[float, ...]
@@ -69,7 +71,7 @@ def load_spec(path: str | os.PathLike | None = None) -> DamageSpec:
     from .files import read_yaml
     from .montecarlo_study import METHODS
     from .oma.noise import NOISE_DEFINITIONS, check_noise_levels
-    keys = ("zones", "later_factor", "model_factors", "n_seeds", "classes", "definition", "methods",
+    keys = ("zones", "later_factor", "model_factors", "n_seeds", "classes", "noise_levels", "definition", "methods",
             "report_noise_levels", "false_alarm", "detection_probability")
     d = v.mapping("damage", read_yaml(path or default_spec_path(), "damage study file"), keys)
     zd = v.mapping("zones", d["zones"], strict=False, what="a non-empty mapping name -> {from_m, to_m}")
@@ -83,6 +85,11 @@ def load_spec(path: str | os.PathLike | None = None) -> DamageSpec:
         zones[str(name)] = (a, v.number(v.join(p, "to_m"), z["to_m"], lo=a, lo_open=True))
     mf = v.mapping("model_factors", d["model_factors"], ("lowest", "step"))
     unit = dict(lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+    levels = check_noise_levels(d["noise_levels"], "noise_levels")
+    report = check_noise_levels(d["report_noise_levels"], "report_noise_levels")
+    for i, p in enumerate(report):
+        if p not in levels:
+            v.fail(f"report_noise_levels[{i}]", p, f"one of noise_levels {list(levels)}")
     return DamageSpec(
         zones=zones, later_factor=v.number("later_factor", d["later_factor"], **unit),
         model_lowest=v.number("model_factors.lowest", mf["lowest"], **unit),
@@ -90,10 +97,11 @@ def load_spec(path: str | os.PathLike | None = None) -> DamageSpec:
         n_seeds=v.integer("n_seeds", d["n_seeds"], lo=2),
         classes=tuple(v.choice(f"classes[{i}]", c, tuple("ABCDEFGH"))
                       for i, c in enumerate(v.sequence("classes", d["classes"], min_length=1))),
+        noise_levels=levels,
         definition=v.choice("definition", d["definition"], NOISE_DEFINITIONS),
         methods=tuple(v.choice(f"methods[{i}]", x, METHODS)
                       for i, x in enumerate(v.sequence("methods", d["methods"], min_length=1))),
-        report_noise_levels=check_noise_levels(d["report_noise_levels"], "report_noise_levels"),
+        report_noise_levels=report,
         false_alarm=v.number("false_alarm", d["false_alarm"], **unit),
         detection_probability=v.number("detection_probability", d["detection_probability"], **unit))
 
@@ -151,11 +159,13 @@ def scenario_cases(spec: DamageSpec, params, settings, *, n_seeds: int | None = 
 
     ``"baseline"``: the intact bridge on the first ``n_seeds`` seeds of the Monte Carlo list
     (the same cases as chapter 6, so their results are shared); each zone: the damaged bridge
-    (``later_factor``) on the next ``n_seeds`` seeds.  Noise levels, definitions and methods
-    are those of ``parameters/montecarlo.yaml``.
+    (``later_factor``) on the next ``n_seeds`` seeds.  The seeds and the EFDD resolution are
+    those of ``parameters/montecarlo.yaml``; the noise levels, the definition and the methods
+    are the study's own (a subset of the Monte Carlo chapter's, to fit the chapter's budget).
     """
     from .montecarlo_study import cases, load_study
-    mc = load_study()
+    mc = dataclasses.replace(load_study(), noise_levels=spec.noise_levels, definitions=(spec.definition,),
+                             methods=spec.methods)
     n = spec.n_seeds if n_seeds is None else v.integer("n_seeds", n_seeds, lo=2)
     if 2 * n > len(mc.seeds):
         v.fail("n_seeds", n, f"at most {len(mc.seeds) // 2} (half the Monte Carlo seed list)")
@@ -171,6 +181,7 @@ def run(cases_by_scenario: dict[str, list], *, jobs: int | None = None, progress
     """Identify every case (:func:`vbi.montecarlo_study.run_study`); rows carry ``scenario``."""
     from .montecarlo import map_seeds
     from .montecarlo_study import seed_study
+    quiet_progress_import()
     tagged = [(nm, c) for nm, cs in cases_by_scenario.items() for c in cs]
     results = map_seeds(seed_study, [c for _, c in tagged], jobs=jobs, progress=progress)
     return [dict(r, scenario=nm) for (nm, _), rows in zip(tagged, results) for r in rows]
@@ -258,6 +269,115 @@ def detectability(spec: DamageSpec, params, stats: Sequence[dict]) -> list[dict]
     return out
 
 
+def quiet_progress_import() -> None:
+    """Import ``tqdm.auto`` with its warnings silenced: in a notebook kernel without
+    ipywidgets its import warns on stderr (TqdmWarning), which the book build forbids;
+    :func:`vbi.montecarlo.map_seeds` imports it even without a progress bar."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import tqdm.auto  # noqa: F401
+
+
+def shape_detectability(spec: DamageSpec, params, rows: Sequence[dict], noise_level: float, method: str,
+                        roughness_class: str, step: int = 4) -> list[dict]:
+    """What the three-point mode shapes show of a damaged zone, against the frequencies.
+
+    The indicator is ``1 - MAC`` of an identified shape against the intact bridge's
+    (the ``mac`` of :func:`vbi.montecarlo_study.seed_study`'s rows); a later test is
+    flagged when it exceeds the 95th percentile of the baseline tests' (5 % false alarm).
+    The smallest detectable loss is where the finite-element shape change at the cars
+    (:func:`shape_change`, on every ``step``-th factor of the model grid) reaches that
+    percentile, on the assumption that the damage adds to the test's own scatter.
+
+    Returns
+    -------
+    list of dict
+        Per zone and mode: ``baseline_p95`` (-), ``model_change_later`` (1 - MAC at
+        ``later_factor``), ``later_flagged`` (fraction of the later tests beyond the
+        percentile), ``smallest_loss`` (-, NaN: not within the modelled losses).
+    """
+    factors = np.arange(1.0, spec.model_lowest - 1e-12, -spec.model_step)[::step]
+
+    def one_minus_mac(scenario, mode):
+        return np.array([1.0 - r["mac"] for r in rows if r["scenario"] == scenario and r["mode"] == mode
+                         and r["detected"] and r["method"] == method and r["definition"] == spec.definition
+                         and r["noise_level"] == noise_level and r["roughness_class"] == roughness_class], float)
+
+    out = []
+    for name, zone in spec.zones.items():
+        curve = np.array([shape_change(params, zone, f) for f in factors])
+        later = shape_change(params, zone, spec.later_factor)
+        for j, mode in enumerate(MODES):
+            base, lat = one_minus_mac("baseline", mode), one_minus_mac(name, mode)
+            p95 = float(np.percentile(base, 95)) if base.size else math.nan
+            out.append({"zone": name, "mode": mode, "baseline_p95": p95, "model_change_later": float(later[j]),
+                        "later_flagged": float(np.mean(lat > p95)) if lat.size and base.size else math.nan,
+                        "smallest_loss": smallest_loss(factors, curve[:, j], p95)})
+    return out
+
+
 def _z(q: float) -> float:
     from scipy.stats import norm
     return float(norm.ppf(q))
+
+
+def study(spec: DamageSpec, params, settings, *, n_seeds: int | None = None, classes: Sequence[str] | None = None,
+          jobs: int | None = None) -> tuple[list[dict], list[dict], list[dict]]:
+    """The whole study: ``(rows, stats, table)`` of :func:`run`, :func:`scatter` and
+    :func:`detectability` (per-seed results cached by :func:`vbi.montecarlo.map_seeds`, so a
+    second call after the chapter has run only reads them)."""
+    rows = run(scenario_cases(spec, params, settings, n_seeds=n_seeds, classes=classes), jobs=jobs)
+    stats = scatter(rows, spec)
+    return rows, stats, detectability(spec, params, stats)
+
+
+def best_indicator(table: Sequence[dict], zone: str, noise_level: float, roughness_class: str) -> dict | None:
+    """The row of ``table`` (:func:`detectability`) with the smallest detectable loss for
+    ``zone`` at ``noise_level`` and ``roughness_class`` over modes and methods; None if no
+    mode and method reaches the required drop within the modelled losses."""
+    cand = [r for r in table if r["zone"] == zone and r["noise_level"] == noise_level
+            and r["roughness_class"] == roughness_class and math.isfinite(r["smallest_loss"])]
+    return min(cand, key=lambda r: r["smallest_loss"]) if cand else None
+
+
+def headline(spec: DamageSpec | None = None, params=None, settings=None, *, table: Sequence[dict] | None = None,
+             n_seeds: int | None = None, classes: Sequence[str] | None = None, jobs: int | None = None) -> dict:
+    """The chapter's answers, for the conclusions page (book chapter 11).
+
+    Parameters
+    ----------
+    spec, params, settings
+        Default: ``parameters/damage.yaml``, ``parameters/paper.yaml``,
+        ``parameters/identification.yaml``.
+    table : sequence of dict, optional
+        :func:`detectability` rows; default: computed by :func:`study` (cached results).
+    n_seeds, classes, jobs
+        As for :func:`study`.
+
+    Returns
+    -------
+    dict
+        Keys ``"dm_best_<zone>_<p %>"`` (the smallest loss detectable by any mode and method,
+        %, NaN: none), ``"dm_best_<zone>_<p %>_mode"`` (``"mode II (SSI)"``, ``"no mode"``),
+        for the first road class, each zone and each of ``report_noise_levels``; plus
+        ``"dm_pd"`` and ``"dm_alpha"`` (detection probability and false alarm, %) and
+        ``"dm_n_seeds"``.  The chapter glues the same names.
+    """
+    from .oma.settings import load_settings
+    from .parameters import paper
+    spec = spec or load_spec()
+    params = params or paper()
+    if table is None:
+        settings = settings or load_settings(_PACKAGE_DIR.parent / "parameters" / "identification.yaml")
+        table = study(spec, params, settings, n_seeds=n_seeds, classes=classes, jobs=jobs)[2]
+    c0 = (tuple(classes) if classes else spec.classes)[0]
+    out = {"dm_pd": round(100 * spec.detection_probability), "dm_alpha": round(100 * spec.false_alarm),
+           "dm_n_seeds": spec.n_seeds if n_seeds is None else int(n_seeds)}
+    for zone in spec.zones:
+        for p in spec.report_noise_levels:
+            b = best_indicator(table, zone, p, c0)
+            key = f"dm_best_{zone}_{round(100 * p)}"
+            out[key] = 100 * b["smallest_loss"] if b else math.nan
+            out[key + "_mode"] = f"mode {b['mode']} ({b['method'].upper()})" if b else "no mode"
+    return out

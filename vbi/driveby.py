@@ -143,3 +143,61 @@ def shifted_lines_hz(frequency_hz: float, speed_m_s: float, length_m: float, mod
     ``f -+ mode v / (2 L)`` (Hz) for a speed ``v`` (m/s) on a span ``L`` (m)."""
     d = mode * speed_m_s / (2 * length_m)
     return frequency_hz - d, frequency_hz + d
+
+
+def contact_transfer(f_hz, body_mass_kg: float, stiffness_n_m: float, damping_n_s_m: float) -> np.ndarray:
+    """Body-to-contact transfer ``U / Q = (k - m w^2 + i c w) / (k + i c w)`` of a sprung mass.
+
+    The body's equation ``m q'' = c (u' - q') + k (u - q)`` in the frequency domain gives the
+    contact-point motion ``u`` from the body's ``q``; the ratio is the same for displacements
+    and accelerations, and the inverse of :func:`body_response`'s base-to-body transfer.
+
+    Parameters
+    ----------
+    f_hz : array_like
+        Frequencies, Hz.
+    body_mass_kg, stiffness_n_m, damping_n_s_m : float
+        m_v (kg), k_v (N/m), c_v (N s/m; > 0).
+
+    Returns
+    -------
+    ndarray of complex
+        The transfer (-) at ``f_hz``.
+    """
+    w = 2 * math.pi * np.asarray(f_hz, float)
+    k, cw = stiffness_n_m, 1j * damping_n_s_m * w
+    return (k - body_mass_kg * w * w + cw) / (k + cw)
+
+
+def contact_acceleration(body_acc, fs_hz: float, body_mass_kg: float, stiffness_n_m: float,
+                         damping_n_s_m: float, f_max_hz: float) -> np.ndarray:
+    """The contact-point acceleration back-calculated from a body-acceleration record.
+
+    The drive-by literature's contact-point response (Yang, Zhang, Qian & Wu 2018, Int. J.
+    Struct. Stab. Dyn. 18, 1850073, for the same single-degree-of-freedom car): the body
+    acceleration is multiplied in the frequency domain by :func:`contact_transfer`, which
+    removes the car's own resonance.  The transfer grows as ``i m w / c`` at high frequencies, so everything
+    above ``f_max_hz`` is discarded.  The record should start with the car at rest (zeros
+    before a crossing's entry); it is zero-padded to twice its length against wrap-around.
+
+    Parameters
+    ----------
+    body_acc : array_like
+        Body acceleration, m/s^2, sampled at ``fs_hz`` (Hz).
+    fs_hz : float
+        Sampling rate, Hz.
+    body_mass_kg, stiffness_n_m, damping_n_s_m : float
+        The car's m_v (kg), k_v (N/m) and c_v (N s/m), e.g. from a rest test.
+    f_max_hz : float
+        Cut-off, Hz.
+
+    Returns
+    -------
+    ndarray
+        Contact-point acceleration, m/s^2, the length of ``body_acc``.
+    """
+    a = np.asarray(body_acc, float)
+    n = 2 * a.size
+    f = np.fft.rfftfreq(n, 1.0 / fs_hz)
+    H = np.where(f <= f_max_hz, contact_transfer(f, body_mass_kg, stiffness_n_m, damping_n_s_m), 0.0)
+    return np.fft.irfft(np.fft.rfft(a, n) * H, n)[:a.size]
