@@ -10,6 +10,8 @@ chapters:
   - file: 05_noise_sweep
   - file: 06_monte_carlo
   - file: 07_parking_duration
+  - file: 08_drive_by
   - file: 09_sensors
+  - file: 10_damage
   - file: 11_conclusions
   - file: api
