@@ -3,6 +3,7 @@
 format: jb-book
 root: intro
 chapters:
+  - file: 00_model
   - file: 01_bridge_model
   - file: 02_traffic
   - file: 03_roughness
