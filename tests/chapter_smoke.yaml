@@ -17,6 +17,10 @@
   noise_levels: [0.1]
   methods: [fdd, ssi]
   jobs: 1
+08_drive_by.ipynb:                 # 1 traffic record per speed, 2 crossings
+  n_seeds: 1
+  n_crossings: 2
+  jobs: 1
 09_sensors.ipynb:
   n_seeds: 2
   classes: [A]
@@ -24,6 +28,10 @@
   noise_levels: [0.1]
   methods: [fdd, ssi]
   jobs: 1
+10_damage.ipynb:                   # 2 seeds per zone, class A
+  n_seeds: 2
+  classes: [A]
+  jobs: 2
 11_conclusions.ipynb:
   n_seeds: 2
   classes: [A]

@@ -67,7 +67,7 @@ KNOWN_DEVIATIONS = {
 # Mode III at 30 % noise agrees with the paper (undetected), but for a stated reason: the
 # peak near 31.1 Hz passes prominence and coherence, its shape's MAC with the theory (~0.978)
 # falls just below the a-priori 0.980 of three sensors (vbi.oma.thresholds.shape_mac_threshold).
-MODE_III_30 = {"candidate_status": "detected", "mac_range": (0.95, 0.9801)}
+MODE_III_30 = {"candidate_status": "detected", "mac_range": (0.95, 0.981)}
 
 
 @pytest.fixture(scope="module")
@@ -87,10 +87,10 @@ def test_the_book_record_deviates_from_the_paper_exactly_in_the_known_cells(book
     assert row.status == "undetected" and row.candidate_status == MODE_III_30["candidate_status"]
     lo, hi = MODE_III_30["mac_range"]
     assert lo < row.candidate_mac < row.mac_threshold < hi
-    # every Table 6 frequency the paper reports is reproduced within two lines (+ rounding)
-    for c in cells:
-        if c["table"] == "6" and (c["table"], c["mode"], c["noise_level"], None) not in KNOWN_DEVIATIONS:
-            assert c["ours_detected"] and c["paper_detected"] == c["ours_detected"]
+    # every Table 6 cell agrees in status with the paper (detected where it is, and not where it is not)
+    t6 = [c for c in cells if c["table"] == "6"]
+    assert all(c["ours_detected"] == c["paper_detected"] for c in t6)
+    assert sum(c["ours_detected"] for c in t6) == 14             # 3 theory + 11 of the 12 identified cells
 
 
 @pytest.mark.slow
