@@ -178,7 +178,7 @@ BAD_CSV = [
     ("time_s;7.5;15\n0;1;2\n", r"fields must be separated by commas"),
     ("time_s,7.5,\n0,1,2\n", r"column 3 has no name"),
     ("time_s,7.5\n", r"no samples after the header"),
-    ("time_s,7.5\n0,1\n", r"1 samples; a record needs many"),
+    ("time_s,7.5\n0,1\n", r"1 sample rows; a record needs at least 2"),
     ("", r"line 1: '': expected a header time_s"),
 ]
 
