@@ -2,18 +2,18 @@
 
 Keys of RUN.npz (all SI):
 
-``fs``            sampling rate (Hz) = 1 / integration.dt_s
-``vehicle_acc``   (samples, n_sensors) body acceleration of the instrumented vehicles, m/s^2
-``sensor_x``      (n_sensors,) their positions along the bridge, m
-``bridge_acc``    (samples, n_points) bridge vertical acceleration at ``bridge_x``, m/s^2
-``bridge_disp``   (samples, n_points) bridge vertical displacement (upward +), m
-``bridge_x``      (n_points,) the recorded bridge points, m
-``seed``          the traffic/roughness seed
-``params``        the full parameter set as JSON, with the key ``vbi_version``
-``version``       the vbi version that wrote the record
-``driveby_acc``   only with ``drive_by``: (samples, n_crossings) body acceleration of each
-                  drive-by crossing, m/s^2 (zero before its entry and after its exit)
-``driveby_x``     only with ``drive_by``: (samples, n_crossings) its position, m (NaN off the road)
+- ``fs``: sampling rate (Hz) = 1 / integration.dt_s
+- ``vehicle_acc``: (samples, n_sensors) body acceleration of the instrumented vehicles, m/s^2
+- ``sensor_x``: (n_sensors,) their positions along the bridge, m
+- ``bridge_acc``: (samples, n_points) bridge vertical acceleration at ``bridge_x``, m/s^2
+- ``bridge_disp``: (samples, n_points) bridge vertical displacement (upward +), m
+- ``bridge_x``: (n_points,) the recorded bridge points, m
+- ``seed``: the traffic/roughness seed
+- ``params``: the full parameter set as JSON, with the key ``vbi_version``
+- ``version``: the vbi version that wrote the record
+- ``driveby_acc``: only with ``drive_by``: (samples, n_crossings) body acceleration of each
+  drive-by crossing, m/s^2 (zero before its entry and after its exit)
+- ``driveby_x``: only with ``drive_by``: (samples, n_crossings) its position, m (NaN off the road)
 
 Sample ``k`` is at time ``k / fs``; sample 0 is the static equilibrium under the parked vehicles.
 """
