@@ -57,8 +57,6 @@ KNOWN_EXCEPTIONS: dict[tuple[str, str], str] = {
     ("03_roughness", "figures"): "being converted (helper `book`)",
     ("04_identification_ideal", "figures"): "chapter 4 is restyled by helper `detect`",
     ("04_identification_ideal", "overflow"): "chapter 4 is restyled by helper `detect`",
-    ("05_noise_sweep", "figures"): "chapter 5 is restyled by helper `detect`",
-    ("05_noise_sweep", "overflow"): "chapter 5 is restyled by helper `detect`",
 }
 SKIP_PAGES = {"genindex", "search", "py-modindex"}
 VIEWPORT = {"width": 1280, "height": 900}
