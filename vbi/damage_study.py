@@ -181,7 +181,6 @@ def run(cases_by_scenario: dict[str, list], *, jobs: int | None = None, progress
     """Identify every case (:func:`vbi.montecarlo_study.run_study`); rows carry ``scenario``."""
     from .montecarlo import map_seeds
     from .montecarlo_study import seed_study
-    quiet_progress_import()
     tagged = [(nm, c) for nm, cs in cases_by_scenario.items() for c in cs]
     results = map_seeds(seed_study, [c for _, c in tagged], jobs=jobs, progress=progress)
     return [dict(r, scenario=nm) for (nm, _), rows in zip(tagged, results) for r in rows]
@@ -267,16 +266,6 @@ def detectability(spec: DamageSpec, params, stats: Sequence[dict]) -> list[dict]
                                                  if fl.size and fb.size else math.nan),
                         "false_alarm_rate": false_rate})
     return out
-
-
-def quiet_progress_import() -> None:
-    """Import ``tqdm.auto`` with its warnings silenced: in a notebook kernel without
-    ipywidgets its import warns on stderr (TqdmWarning), which the book build forbids;
-    :func:`vbi.montecarlo.map_seeds` imports it even without a progress bar."""
-    import warnings
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import tqdm.auto  # noqa: F401
 
 
 def shape_detectability(spec: DamageSpec, params, rows: Sequence[dict], noise_level: float, method: str,

@@ -233,10 +233,8 @@ def traffic_runs(params, spec: DriveBySpec, seeds: Sequence[int], *, channel: in
                  jobs: int | None = None) -> dict[tuple[float, int], dict]:
     """:func:`traffic_record` for every speed of ``spec.speeds_m_s`` and seed, through
     :func:`vbi.montecarlo.map_seeds`: ``{(speed_m_s, seed): result}``."""
-    from .damage_study import quiet_progress_import
     from .montecarlo import map_seeds
     from .parameters import to_dict
-    quiet_progress_import()
     keys = [(float(s), int(seed)) for s in spec.speeds_m_s for seed in seeds]
     items = [{"params": to_dict(in_traffic(params, spec, seed, s)), "spec": dataclasses.asdict(spec),
               "channel": int(channel), "f_max_hz": float(f_max_hz)} for s, seed in keys]

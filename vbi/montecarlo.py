@@ -167,6 +167,21 @@ def _init_worker() -> None:
     single_blas_thread().__enter__()
 
 
+def progress_bar_class():
+    """``tqdm.auto.tqdm`` imported with its warnings silenced.
+
+    In a notebook kernel without ipywidgets the import of ``tqdm.auto`` warns on stderr
+    (``TqdmWarning: IProgress not found``), and the book build fails on any stderr output;
+    the warning says nothing about the run, so it is dropped here, where every study imports
+    the bar.
+    """
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from tqdm.auto import tqdm
+    return tqdm
+
+
 def map_seeds(task: Callable[[Any], Any], items: Sequence[Any], *, jobs: int | None = None, progress: bool = True,
               cache: bool = True, cache_dir: str | os.PathLike | None = None) -> list:
     """``[task(item) for item in items]`` in a process pool, each result cached on disk.
@@ -202,7 +217,7 @@ def map_seeds(task: Callable[[Any], Any], items: Sequence[Any], *, jobs: int | N
     jobs = usable_cores() if jobs is None else validate.integer("jobs", jobs, lo=1)
     folder = _cache_root(cache_dir) / SUBDIR
     keys, results, todo = _lookup(task, items, cache, folder)
-    from tqdm.auto import tqdm
+    tqdm = progress_bar_class()
     bar = tqdm(total=len(items), initial=len(items) - len(todo), disable=not progress, desc=task.__name__)
 
     def done(i: int, value: Any) -> None:

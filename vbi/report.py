@@ -337,7 +337,9 @@ def use_book_style() -> None:
     """Set the book's figure style for the whole session and SVG inline output.
 
     Updates ``matplotlib.rcParams`` with :data:`BOOK_RC` and, inside IPython, makes the
-    inline backend (and so ``glue``) emit SVG.
+    inline backend (and so ``glue``) emit SVG and shows numpy scalars as plain Python
+    numbers: ``glue("x", np.float64(1.5))`` then stores ``1.5``, which myst-nb's
+    ``{glue:text}`x:.2f``` can format (numpy 2's ``np.float64(1.5)`` repr it cannot).
     """
     import matplotlib as mpl
 
@@ -347,6 +349,12 @@ def use_book_style() -> None:
         if get_ipython() is not None:
             from matplotlib_inline.backend_inline import set_matplotlib_formats
             set_matplotlib_formats("svg")
+            import numpy as np
+            plain = get_ipython().display_formatter.formatters["text/plain"]
+            # the concrete types: IPython takes a type's own __repr__ before a base's printer
+            for kind in (np.float16, np.float32, np.float64, np.longdouble, np.int8, np.int16,
+                         np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64, np.bool_):
+                plain.for_type(kind, lambda x, p, cycle: p.text(repr(x.item())))
     except ImportError:  # pragma: no cover - IPython is in the lock
         pass
 
