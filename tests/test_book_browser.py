@@ -52,11 +52,6 @@ CHECKS = ("console", "math", "figures", "overflow", "links")
 #: (page, check) pairs allowed to fail until their chapter is converted (documented; the
 #: coordinator empties this as the chapters land).  Page names are the HTML file stems.
 KNOWN_EXCEPTIONS: dict[tuple[str, str], str] = {
-    ("01_bridge_model", "figures"): "being converted (helper `book`)",
-    ("02_traffic", "figures"): "being converted (helper `book`)",
-    ("03_roughness", "figures"): "being converted (helper `book`)",
-    ("04_identification_ideal", "figures"): "chapter 4 is restyled by helper `detect`",
-    ("04_identification_ideal", "overflow"): "chapter 4 is restyled by helper `detect`",
     ("05_noise_sweep", "figures"): "chapter 5 is restyled by helper `detect`",
     ("05_noise_sweep", "overflow"): "chapter 5 is restyled by helper `detect`",
 }
