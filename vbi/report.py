@@ -59,8 +59,7 @@ Highlight = Callable[[int, str, Any], bool]
 
 _TABLE_STYLE = ("font-size:0.85em;border-collapse:collapse;width:auto;max-width:100%;"
                 "table-layout:auto;margin:0.5em 0")
-# break-word (not anywhere): columns are never squeezed below their longest word
-_CELL_STYLE = "padding:0.2em 0.6em;border-bottom:1px solid #ccc;overflow-wrap:break-word"
+_CELL_STYLE = "padding:0.2em 0.6em;border-bottom:1px solid #ccc;overflow-wrap:anywhere"
 _HIGHLIGHT_STYLE = "background:#ffe3a3;font-weight:bold"
 
 
