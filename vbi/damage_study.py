@@ -11,7 +11,7 @@ independent tests of the intact bridge is ~ N(0, 2 s^2): it exceeds the threshol
 ``t = z_{1 - a/2} sqrt(2) s`` with probability ``a`` (false alarm).  A frequency drop
 ``D`` is then flagged with probability ``Phi((D - t) / (sqrt(2) s))``, at least ``P_D`` for
 
-    D >= D_min = (z_{1 - a/2} + z_{P_D}) sqrt(2) s
+    ``D >= D_min = (z_{1 - a/2} + z_{P_D}) sqrt(2) s``
 
 (about 5.1 s for a = 0.05, P_D = 0.95).  The smallest detectable stiffness loss of a zone is
 the loss whose finite-element frequency drop (:func:`model_curve`) reaches D_min; the

@@ -111,7 +111,7 @@ def threshold_densities(results: Sequence[Mapping], probability: float) -> dict:
 
 
 def dynamic_range_needed(results: Sequence[Mapping], thresholds: Mapping) -> dict:
-    """Per (class, mode), medians over the seeds of: ``peak_m_s2`` (max |x| over the channels),
+    """Per (class, mode), medians over the seeds of: ``peak_m_s2`` (``max |x|`` over the channels),
     ``band_rms_m_s2`` (the mode's band RMS in its strongest channel), ``range_db`` (the record's
     range from its peak down to the mode, in that channel) and ``needed_db`` (the dynamic range
     over the band that detects the mode: the peak over the noise at the threshold density,

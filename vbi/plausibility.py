@@ -7,31 +7,31 @@ record of 10^10 s).  The bounds are generous: every case of the paper, of ISO 86
 road traffic lies well inside them.  A value outside raises ParameterError (InputFileError for
 a file row) ``"<key> = <value>: must be <bounds> (plausibility bound: <reason>)"``.
 
-=========================  =============  =============  ================================================
-quantity (key)             lower          upper          why
-=========================  =============  =============  ================================================
-``length_m``               1 m            2000 m         a beam span (longest spans ~2 km)
-``second_moment_m4``       1e-6 m^4       1e4 m^4        from a footbridge plank to a box girder
-``area_m2``                1e-4 m^2       1e3 m^2        idem
-``shear_area_m2``          1e-4 m^2       none           idem; a huge A_s is the Euler-Bernoulli limit
-``youngs_modulus_pa``      1e8 Pa         1e12 Pa        timber to steel (~2.1e11 Pa), with margin
-``density_kg_m3``          100 kg/m^3     2e4 kg/m^3     foam-core decks to lead
-``body_mass_kg``           10 kg          1e5 kg         a light vehicle to the heaviest road truck
-``wheel_mass_kg``          0 kg           1e4 kg         unsprung mass of one axle group
-``stiffness_n_m``          1e2 N/m        1e8 N/m        suspension stiffness (cars ~2e4, trucks ~5e5)
-``damping_n_s_m``          0 N s/m        1e7 N s/m      suspension damping
-``speed_m_s``              0.5 m/s        100 m/s        walking pace to 360 km/h
-``mutual_distance_m``      0.1 m          1e4 m          gap between vehicles at entry
-``approach/exit_length_m`` 0 m            1e4 m          rigid road before/after the bridge
-``dt_s``                   1e-6 s         0.1 s          time step
-``duration_s``             > 0 s          86400 s        one day of record
-``gravity_m_s2``           0 m/s^2        20 m/s^2       Earth's 9.81
-``class_levels_m3``        1e-9 m^3       1 m^3          ISO 8608 G_d(n0): A = 16e-6 ... H = 0.262
-``n0_cycles_m``            1e-3 1/m       10 1/m         reference spatial frequency (ISO: 0.1)
-``n_min/n_max_cycles_m``   1e-4 1/m       100 1/m        wavelengths 10 km ... 1 cm (ISO: 0.011 ... 2.83)
-``grid_step_m``            1e-4 m         1 m            road profile sampling
-road height ``r_m``        -1 m           1 m            profile heights (ISO class H: a few cm rms)
-=========================  =============  =============  ================================================
+==========================  ==========  ==========  ================================================
+quantity (key)              lower       upper       why
+==========================  ==========  ==========  ================================================
+``length_m``                1 m         2000 m      a beam span (longest spans ~2 km)
+``second_moment_m4``        1e-6 m^4    1e4 m^4     from a footbridge plank to a box girder
+``area_m2``                 1e-4 m^2    1e3 m^2     idem
+``shear_area_m2``           1e-4 m^2    none        idem; a huge A_s is the Euler-Bernoulli limit
+``youngs_modulus_pa``       1e8 Pa      1e12 Pa     timber to steel (~2.1e11 Pa), with margin
+``density_kg_m3``           100 kg/m^3  2e4 kg/m^3  foam-core decks to lead
+``body_mass_kg``            10 kg       1e5 kg      a light vehicle to the heaviest road truck
+``wheel_mass_kg``           0 kg        1e4 kg      unsprung mass of one axle group
+``stiffness_n_m``           1e2 N/m     1e8 N/m     suspension stiffness (cars ~2e4, trucks ~5e5)
+``damping_n_s_m``           0 N s/m     1e7 N s/m   suspension damping
+``speed_m_s``               0.5 m/s     100 m/s     walking pace to 360 km/h
+``mutual_distance_m``       0.1 m       1e4 m       gap between vehicles at entry
+``approach/exit_length_m``  0 m         1e4 m       rigid road before/after the bridge
+``dt_s``                    1e-6 s      0.1 s       time step
+``duration_s``              > 0 s       86400 s     one day of record
+``gravity_m_s2``            0 m/s^2     20 m/s^2    Earth's 9.81
+``class_levels_m3``         1e-9 m^3    1 m^3       ISO 8608 G_d(n0): A = 16e-6 ... H = 0.262
+``n0_cycles_m``             1e-3 1/m    10 1/m      reference spatial frequency (ISO: 0.1)
+``n_min/n_max_cycles_m``    1e-4 1/m    100 1/m     wavelengths 10 km ... 1 cm (ISO: 0.011 ... 2.83)
+``grid_step_m``             1e-4 m      1 m         road profile sampling
+road height ``r_m``         -1 m        1 m         profile heights (ISO class H: a few cm rms)
+==========================  ==========  ==========  ================================================
 
 A record is also bounded in memory: :func:`check_record_size` (``MAX_RECORD_BYTES``, 2 GB, the
 simulation cache's default cap: a larger record could not be cached).
@@ -71,7 +71,7 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
     "n_max_cycles_m": (1e-4, 100.0, "road wavelengths from 10 km to 1 cm, cycles/m"),
     "grid_step_m": (1e-4, 1.0, "road profile sampling, m"),
 }
-#: Road profile heights, m: |r| at most this.
+#: Road profile heights, m: ``|r|`` at most this.
 MAX_ROAD_HEIGHT_M = 1.0
 #: Largest record :func:`check_record_size` accepts, bytes.
 MAX_RECORD_BYTES = 2 * 10**9

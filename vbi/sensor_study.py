@@ -155,7 +155,7 @@ def required_dynamic_range(x: Any, fs_hz: float, bands_hz: Sequence[tuple[float,
     Returns
     -------
     dict
-        ``peak_m_s2`` (max |x| per channel), ``band_rms_m_s2`` (per mode, per channel) and
+        ``peak_m_s2`` (``max |x|`` per channel), ``band_rms_m_s2`` (per mode, per channel) and
         ``required_db`` (per mode, per channel): the dynamic range that keeps the largest peak
         unclipped and the mode's band RMS at the noise RMS in the same band.
     """

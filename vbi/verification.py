@@ -320,7 +320,7 @@ def observed_orders(records: Sequence[np.ndarray], dts: Sequence[float],
     Returns
     -------
     numpy.ndarray
-        p_i = log2(e_i / e_{i+1}), e_i the rms difference between the records of steps i
+        ``p_i = log2(e_i / e_{i+1})``, ``e_i`` the rms difference between the records of steps i
         and i + 1 on the samples common to all (multiples of the coarsest step):
         ``len(dts) - 2`` values; 2 for a second-order scheme in its asymptotic range.
     """

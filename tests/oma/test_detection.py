@@ -129,16 +129,3 @@ def test_bad_inputs_raise_clear_errors(clean, settings):
     with pytest.raises(ParameterError, match=r"sensor_x_m = \[7.5, 15\]: must be 3 positions"):
         identify(clean, FS, [7.5, 15.0], settings=settings)
 
-
-def test_compiled_window_medians_equal_numpy_median_bit_for_bit():
-    """The local floors' compiled medians are numpy's (odd and even windows, edges, DC skipped)."""
-    import numpy as np
-
-    from vbi.oma import detection
-    rng = np.random.default_rng(3)
-    s1 = rng.standard_exponential(2049) ** 2
-    lines = np.array([1, 2, 3, 50, 51, 700, 2000, 2047, 2048], dtype=np.int64)
-    half = np.array([3, 3, 4, 3, 4, 35, 100, 102, 5], dtype=np.int64)
-    expected = np.array([np.median(s1[max(1, k - h):min(s1.size, k + h + 1)]) for k, h in zip(lines, half)])
-    assert np.array_equal(detection._window_medians(s1, lines, half), expected)
-    assert np.array_equal(detection._floors(s1, lines, 0.0, 3)[:2], expected[:2])

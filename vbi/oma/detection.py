@@ -19,6 +19,7 @@ from ..csvio import csv_text, json_text
 from ..errors import ParameterError
 from ..files import atomic_write
 from .fdd import FddResult, coherence_lag, fdd, mac, normalise_shape, sensor_positions, window_samples
+from .floors import local_floors
 from .settings import Settings
 from .thresholds import coherence_threshold, shape_mac_threshold, vector_mac_threshold
 
@@ -249,33 +250,7 @@ def detection_thresholds(dof: float, n_lines: int, n_channels: int, false_alarm_
 
 def _floors(s1: np.ndarray, lines: np.ndarray, rel: float, min_lines: int) -> np.ndarray:
     """Median of ``s1`` over ``+-max(rel * line, min_lines)`` lines around each line."""
-    half = np.maximum(np.ceil(rel * np.asarray(lines)), min_lines).astype(np.int64)   # rel * f / df = rel * line
-    return _window_medians(np.ascontiguousarray(s1, dtype=np.float64),
-                           np.asarray(lines, dtype=np.int64), half)
-
-
-def _window_medians_py(s1: np.ndarray, lines: np.ndarray, half: np.ndarray) -> np.ndarray:
-    # line 0 (DC) carries no information; the same median as np.median (mean of the two
-    # middle values of an even window), so compiled and plain results are bit-identical
-    nf = s1.shape[0]
-    out = np.empty(lines.shape[0])
-    for i in range(lines.shape[0]):
-        lo, hi = max(1, lines[i] - half[i]), min(nf, lines[i] + half[i] + 1)
-        out[i] = np.median(s1[lo:hi])
-    return out
-
-
-def _compile_window_medians():
-    # a record's ~1000 candidate lines each take a median: numpy's per-call overhead (~40 us)
-    # was a tenth of a Monte Carlo run; numba's selection runs the same loop compiled
-    try:
-        from numba import njit
-    except ImportError:  # pragma: no cover - numba is in the lock
-        return _window_medians_py
-    return njit(cache=True, nogil=True)(_window_medians_py)
-
-
-_window_medians = _compile_window_medians()
+    return local_floors(s1, lines, relative_halfwidth=rel, min_lines=min_lines)
 
 
 def _search_band(band_hz, df: float, nf: int, lag: int) -> tuple[int, int]:
