@@ -126,17 +126,16 @@ def analyse_seed(item: dict) -> dict:
         (:func:`vbi.sensor_study.required_dynamic_range`), ``equivalent_density_ug_rthz``
         (per level, per channel), ``reference`` (frequencies and damping ratios).
     """
-    import threadpoolctl
-
     from . import duration, modal, sensor_study, simulation, traffic
     from .cache import cached_simulate
+    from .montecarlo import single_blas_thread
     from .oma.rest_test import characterise_vehicle
     from .oma.settings import Settings
     from .oma.study import reference_modes
     from .parameters import Parameters
     from .sensor import Sensor
 
-    with threadpoolctl.threadpool_limits(1):  # one BLAS thread per process (SSI's SVDs)
+    with single_blas_thread():  # one BLAS thread per process (SSI's SVDs)
         params = Parameters.from_dict(item["params"])
         settings = Settings.from_dict(item["settings"])
         sensors = {n: Sensor.from_dict(n, {k: v for k, v in d.items() if k != "name"})

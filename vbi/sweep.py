@@ -53,6 +53,7 @@ from typing import Any
 
 from . import validate as v
 from .files import atomic_write
+from .montecarlo import usable_cores  # the default of --jobs
 from .provenance import environment, point_digest
 # the grid and its points (GRID.yaml), which a sweep runs
 from .sweep_grid import Grid, Point, load_grid
@@ -138,14 +139,6 @@ def up_to_date(out: Path, point: Point, digest: str) -> dict | None:
     return state if ok and (out / "points" / f"{point.id}.csv").is_file() else None
 
 
-def usable_cores() -> int:
-    """Number of cores this process may run on (its CPU affinity), the default of ``--jobs``."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover
-        return os.cpu_count() or 1
-
-
 def run(grid: Grid, out: str | os.PathLike | None = None, *, jobs: int | None = None,
         log=None, scheduler: str | None = None, force: bool = False) -> SweepResult:
     """Execute every point of ``grid`` (skipping up-to-date ones) and collect the results table.
@@ -157,7 +150,7 @@ def run(grid: Grid, out: str | os.PathLike | None = None, *, jobs: int | None = 
     out : str or os.PathLike, optional
         Output folder (default ``grid.out``); layout in the module docstring.
     jobs : int, optional
-        Points run in parallel, each in a fresh process (default: :func:`usable_cores`,
+        Points run in parallel, each in a fresh process (default: :func:`vbi.montecarlo.usable_cores`,
         at most the number of points); with ``scheduler="local"`` the number of workers.
     log : file, optional
         Where progress lines go (default ``sys.stderr``).

@@ -248,11 +248,6 @@ def detection_thresholds(dof: float, n_lines: int, n_channels: int, false_alarm_
     return r, t
 
 
-def _floors(s1: np.ndarray, lines: np.ndarray, rel: float, min_lines: int) -> np.ndarray:
-    """Median of ``s1`` over ``+-max(rel * line, min_lines)`` lines around each line."""
-    return local_floors(s1, lines, relative_halfwidth=rel, min_lines=min_lines)
-
-
 def _search_band(band_hz, df: float, nf: int, lag: int) -> tuple[int, int]:
     lo_hz, hi_hz = band_hz
     klo = max(lag, 0 if lo_hz is None else int(math.ceil(lo_hz / df - 1e-9)))
@@ -368,7 +363,7 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
 
     k = np.arange(klo, khi + 1)
     cand = k[(s1[k] > s1[k - 1]) & (s1[k] >= s1[k + 1])]
-    floor = _floors(s1, cand, rel, min_lines)
+    floor = local_floors(s1, cand, relative_halfwidth=rel, min_lines=min_lines)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(floor > 0, s1[cand] / np.where(floor > 0, floor, 1.0), np.inf)
     prominent = ratio > r
