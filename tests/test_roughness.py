@@ -92,6 +92,21 @@ def test_cosine_sum_uses_2pi_and_matches_direct_sum():
     assert np.allclose(roughness.cosine_sum(x, n, d, th), direct, rtol=1e-12, atol=1e-12)
 
 
+def test_cosine_sum_recurrence_on_a_long_uniform_grid_matches_numpy_and_falls_back_elsewhere():
+    # the road grid (5 mm over 210 m): the compiled recurrence against numpy's cosines
+    rng = np.random.default_rng(5)
+    n, d, th = 0.01 + 2.8 * rng.random(1000), rng.random(1000) * 1e-3, 2 * np.pi * rng.random(1000)
+    x = roughness.grid(-60.0, 150.0, 0.005)
+    fast = roughness.cosine_sum(x, n, d, th)
+    ref = np.concatenate([(d * np.cos(2 * np.pi * np.outer(x[a:a + 3000], n) + th)).sum(axis=1)
+                          for a in range(0, x.size, 3000)])
+    assert np.max(np.abs(fast - ref)) < 1e-13 * d.sum()
+    # a non-uniform grid takes numpy's path and is still the direct sum
+    xn = np.sort(rng.uniform(-5.0, 5.0, 500))
+    direct = (d * np.cos(2 * np.pi * np.outer(xn, n) + th)).sum(axis=1)
+    assert np.allclose(roughness.cosine_sum(xn, n, d, th), direct, rtol=1e-12, atol=1e-15)
+
+
 # --------------------------------------------------------------------------- generated profiles
 @pytest.mark.parametrize("which", ["class_a", "class_c"])
 def test_generated_psd_follows_eq33(request, which):

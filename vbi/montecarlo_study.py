@@ -81,11 +81,9 @@ class _Spectra:
         from .oma import fdd
         f = np.fft.rfftfreq(self.nperseg, 1.0 / self.fs)
         n = len(f) if max_hz is None else min(len(f), int(np.searchsorted(f, max_hz)) + 1)
-        # G is Hermitian: its eigen-decomposition is its SVD, at half the cost
-        lam, vec = np.linalg.eigh(_combine(self.G[:n], self.m, sigma))
         sv = np.zeros((len(f), self.m))
         u1 = np.zeros((len(f), self.m), complex)
-        sv[:n], u1[:n] = np.maximum(lam[:, ::-1], 0.0), vec[:, :, -1]
+        sv[:n], u1[:n] = fdd.decompose(_combine(self.G[:n], self.m, sigma))
         return fdd.FddResult(frequency_hz=f, singular_values=sv, first_vector=u1, fs_hz=self.fs,
                              nperseg=self.nperseg, noverlap=self.noverlap, n_segments=self.K, dof=self.dof,
                              window=self.window)

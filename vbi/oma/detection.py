@@ -401,13 +401,17 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
             accepted.append(i)
             status[i] = "vehicle" if any(lo <= f[ki] <= hi for lo, hi in bands) else "detected"
 
+    # ~1000 candidates per record: plain Python numbers first (tolist), not numpy scalars one by one
+    hp = np.array(mode_half, dtype=np.int64).reshape(-1, 2)
     peaks = tuple(
-        Peak(frequency_hz=float(f[c]), line=int(c), status=str(status[i]), singular_value=float(s1[c]),
-             floor=float(floor[i]), prominence_ratio=float(ratio[i]), coherence_mac=float(coh[i]),
-             mac_left=float(ml[i]), mac_right=float(mr[i]), shape=tuple(float(v) for v in shapes[i]),
-             merged_into_hz=merged_into[i], coherence_lag_lines=int(lag[i]), coherence_threshold=float(t_c[i]),
-             half_power_hz=(float(f[mode_half[i][0]]), float(f[mode_half[i][1]])))
-        for i, c in enumerate(cand))
+        Peak(frequency_hz=fc, line=c, status=str(st), singular_value=sc, floor=fl, prominence_ratio=ra,
+             coherence_mac=co, mac_left=a, mac_right=b, shape=tuple(sh), merged_into_hz=mi,
+             coherence_lag_lines=lg, coherence_threshold=tc, half_power_hz=(h0, h1))
+        for fc, c, st, sc, fl, ra, co, a, b, sh, mi, lg, tc, h0, h1 in zip(
+            f[cand].tolist(), cand.tolist(), status, s1[cand].tolist(), floor.tolist(), ratio.tolist(),
+            coh.tolist(), np.asarray(ml, float).tolist(), np.asarray(mr, float).tolist(),
+            np.asarray(shapes, float).tolist(), merged_into, lag.tolist(), t_c.astype(float).tolist(),
+            f[hp[:, 0]].tolist(), f[hp[:, 1]].tolist()))
     return Identification(
         fs_hz=result.fs_hz, nperseg=result.nperseg, n_segments=result.n_segments, resolution_hz=df,
         dof=result.dof, n_lines_tested=n_lines, band_hz=(float(f[klo]), float(f[khi])),

@@ -303,7 +303,7 @@ def fdd(x: Any, fs_hz: float, *, resolution_hz: float = 0.06, window: str = "han
     Notes
     -----
     The PSD matrix :func:`psd_matrix` is decomposed at every line, ``G(f) = U S U^H``
-    (``numpy.linalg.svd`` over the stack of lines).  Near a lightly damped, well separated
+    (:func:`decompose` over the stack of lines).  Near a lightly damped, well separated
     mode ``G`` is nearly of rank one: the first singular value ``s1(f)`` is the mode's
     auto-spectral density and the first singular vector ``u1`` its shape at the sensors
     (Brincker et al. 2001).  The curves ``s1, s2, ...`` are the singular value spectra of
@@ -319,10 +319,39 @@ def fdd(x: Any, fs_hz: float, *, resolution_hz: float = 0.06, window: str = "han
     """
     fs_hz = validate.positive("fs_hz", fs_hz)
     X, w, nperseg, noverlap, K = _spectra(validate.channels("x", x), fs_hz, resolution_hz, window, overlap, detrend)
-    u, s, _ = np.linalg.svd(_cross(X, w, fs_hz, nperseg, K))
+    s, u1 = decompose(_cross(X, w, fs_hz, nperseg, K))
     return FddResult(frequency_hz=np.fft.rfftfreq(nperseg, 1.0 / fs_hz), singular_values=s,
-                     first_vector=np.ascontiguousarray(u[:, :, 0]), fs_hz=fs_hz, nperseg=nperseg,
+                     first_vector=u1, fs_hz=fs_hz, nperseg=nperseg,
                      noverlap=noverlap, n_segments=K, dof=welch_dof(w, nperseg - noverlap, K), window=window)
+
+
+def decompose(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Singular values and first singular vectors of a stack of Hermitian matrices.
+
+    Parameters
+    ----------
+    G : ndarray, shape (lines, m, m)
+        Hermitian at every line (a PSD matrix, :func:`psd_matrix`).
+
+    Returns
+    -------
+    s : ndarray, shape (lines, m)
+        Singular values, descending (``|lambda|`` of the eigenvalues ``lambda``).
+    u1 : ndarray, shape (lines, m), complex
+        Unit vector of the largest, contiguous.
+
+    Notes
+    -----
+    For a Hermitian matrix the SVD is the eigen-decomposition with the eigenvalues' moduli
+    (``numpy.linalg.eigh``: about a third of the time of ``numpy.linalg.svd`` on 3 x 3 stacks);
+    the vectors equal the SVD's up to a unit phase factor, which no use of them depends on.
+    """
+    lam, vec = np.linalg.eigh(G)
+    a = np.abs(lam)
+    order = np.argsort(-a, axis=1, kind="stable")
+    s = np.take_along_axis(a, order, axis=1)
+    u1 = np.take_along_axis(vec, order[:, None, :1], axis=2)[:, :, 0]
+    return s, np.ascontiguousarray(u1)
 
 
 def mac(a: Any, b: Any) -> np.ndarray | float:
