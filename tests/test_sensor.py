@@ -256,3 +256,28 @@ def test_bad_sensor_file(tmp_path):
     p.write_text("- 1\n")
     with pytest.raises(ParameterError, match=r"must hold one mapping 'sensors'"):
         S.load_sensors(p)
+
+
+def test_measure_many_shares_the_filtering_of_a_density_sweep_and_equals_measure():
+    # sensors differing only in density: one filtering of x and of the unit noise, same result
+    from vbi.sensor_study import density_sensors
+    rng = np.random.default_rng(2)
+    x = 1e-3 * rng.standard_normal((20_000, 2))
+    base = S.preset("industrial_mems")
+    family = density_sensors(base, [0.0, 10.0, 300.0]) + [S.preset("smartphone_mems")]
+    many = list(S.measure_many(x, FS, family, seed=4))
+    assert len(many) == len(family)
+    for s, (y, fs_out) in zip(family, many):
+        y1, fs1 = S.measure(x, FS, s, seed=4)
+        assert fs_out == fs1 and y.shape == y1.shape
+        # equal up to round-off: at most a rare sample one quantum apart
+        assert np.mean(y != y1) < 1e-3 and np.max(np.abs(y - y1)) <= 1.0001 * s.quantum_m_s2
+
+
+def test_band_rms_many_equals_band_rms_per_band():
+    x = sine(31.0, 2.0, 200.0) + sine(12.0, 1.0, 200.0)
+    bands = [(30.0, 32.0), (11.0, 13.0)]
+    for b, r in zip(bands, S.band_rms_many(x, FS, bands)):
+        assert np.array_equal(r, S.band_rms(x, FS, b))
+    with pytest.raises(ParameterError, match="band_hz"):
+        S.band_rms_many(x, FS, [(30.0, 32.0), (5.0, 1.0)])

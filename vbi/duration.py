@@ -9,8 +9,10 @@ identified on its own, as if the test had stopped at ``T``:
   ``sigma_j = p std(x_j)`` of the whole channel) and the noisy record is cut, so a shorter test
   is exactly the beginning of the longer one and its noise is that of the same instrument;
 * frequencies and shapes come from the study's FDD and detection rule
-  (:func:`vbi.oma.study.identify_levels`: the number of Welch segments, hence the detection
-  thresholds, follows the prefix's length); damping from EFDD (at the detected FDD peaks) and
+  (:func:`vbi.oma.detection.detect`, peaks named by :func:`vbi.oma.method_rows.mode_rows`:
+  the number of Welch segments, hence the detection thresholds, follows the prefix's length;
+  all prefixes' spectra from one pass, :func:`vbi.oma.fdd.prefix_fdd`); damping from EFDD
+  (at the detected FDD peaks, on the prefix's own FDD at the EFDD resolution) and
   from SSI-cov (stable poles nearest to each reference frequency within the matching tolerance),
   :mod:`vbi.oma.efdd`, :mod:`vbi.oma.ssi`;
 * each prefix is labelled with the number of vehicles that have *left* the bridge by ``T``
@@ -28,6 +30,7 @@ length, 0.06 Hz resolution), Section 4 (record duration and frequency resolution
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
@@ -37,12 +40,15 @@ import numpy as np
 from . import validate
 from .errors import ParameterError
 from .oma.efdd import efdd
-from .oma.fdd import mac, sensor_positions
+from .oma.detection import detect
+from .oma.fdd import mac, prefix_fdd, segment_length, sensor_positions
+from .oma.method_rows import mode_rows
 from .oma.montecarlo_stats import wilson_interval
 from .oma.noise import add_noise, check_noise_levels
 from .oma.settings import Settings
 from .oma.ssi import ssi_cov
-from .oma.study import ReferenceModes, identify_levels, match_modes
+from .oma.study import ReferenceModes, match_modes
+from .oma.thresholds import shape_mac_threshold
 
 METHODS = ("fdd", "efdd", "ssi")
 
@@ -135,6 +141,29 @@ def _estimate(f, ref_f, shape, ref_shape, zeta, ref_zeta) -> dict:
                 damping_error=float(zeta - ref_zeta) if ok and ref_zeta is not None else None)
 
 
+#: :func:`vbi.oma.efdd.efdd`'s keyword defaults (the EFDD's own Welch settings among them).
+_EFDD_DEFAULTS = {k: v.default for k, v in inspect.signature(efdd).parameters.items()
+                  if v.default is not inspect.Parameter.empty}
+
+
+def _efdd_estimates(spectra, fs: float, xs: np.ndarray, fdd_hz: list, options: Mapping[str, Any]) -> list[tuple]:
+    """``(f, shape, zeta)`` per reference mode by EFDD on a prefix's own FDD ``spectra`` at the
+    EFDD resolution (None: the prefix is shorter than one EFDD segment: no estimates)."""
+    none = (None, None, None)
+    want = [k for k, f in enumerate(fdd_hz) if f is not None]
+    out = [none] * len(fdd_hz)
+    if not want or spectra is None:
+        return out
+    opts = {k: v for k, v in options.items() if k not in ("sensor_x_m", "spectra")}
+    try:
+        res = efdd(None, fs, [fdd_hz[k] for k in want], sensor_x_m=xs, spectra=spectra, **opts)
+    except ParameterError:  # as _damping_estimates: no estimates rather than a failed study
+        return out
+    for k, m in zip(want, res.modes):
+        out[k] = (m.frequency_hz, m.shape, m.damping_ratio)
+    return out
+
+
 def _damping_estimates(method: str, y: np.ndarray, fs: float, xs: np.ndarray, fdd_hz: list, reference: ReferenceModes,
                        tol: float, options: Mapping[str, Any]) -> list[tuple]:
     """``(f, shape, zeta)`` per reference mode by EFDD or SSI-cov (``(None, None, None)``: none)."""
@@ -213,21 +242,39 @@ def identify_prefixes(x: Any, fs_hz: float, sensor_x_m: Any, *, durations_s: Any
     passed = vehicles_passed(t_off_s, counts / fs_hz) if t_off_s is not None else [None] * len(counts)
     lab = dict(labels or {})
     tol = settings.match_relative_tolerance
-    noisy = {p: add_noise(a, p, seed=seed, definition=settings.noise_definition) if p > 0 else a for p in levels}
-    rows: list[DurationRow] = []
-    for n, nv in zip(counts, passed):
-        for p in levels:
-            y = np.ascontiguousarray(noisy[p][:n])
-            table = identify_levels(y, fs_hz, xs, settings=settings, noise_levels=(0.0,), reference=reference,
-                                    vehicle=vehicle)
-            fdd_rows = [table.row(lab_n, 0.0) for lab_n in reference.labels]
+    bands = [vehicle.band_hz] if vehicle is not None else []
+    t_mac = shape_mac_threshold(a.shape[1], settings.false_alarm_probability)
+    eo = dict(_EFDD_DEFAULTS, **opts.get("efdd", {}))
+    welch_e = {k: eo[k] for k in ("resolution_hz", "window", "overlap", "detrend")}
+    found: dict[tuple, tuple] = {}
+    for p in levels:
+        y_all = add_noise(a, p, seed=seed, definition=settings.noise_definition) if p > 0 else a
+        # every prefix's FDD from one pass of segment spectra (the prefixes share their first segments)
+        spectra = prefix_fdd(y_all, fs_hz, counts, **settings.fdd_options())
+        e_ok = [n for n in counts if n >= segment_length(fs_hz, welch_e["resolution_hz"])]
+        # EFDD reads the bells of peaks named within the matching tolerance of the reference modes
+        top = 1.5 * (1.0 + tol) * max(reference.frequencies_hz)
+        e_spectra = dict(zip(e_ok, prefix_fdd(y_all, fs_hz, e_ok, max_hz=top, **welch_e))) if "efdd" in ms else {}
+        for n, F in zip(counts, spectra):
+            ident = detect(F, sensor_x_m=xs, exclusion_bands_hz=bands, **settings.detection_options())
+            named = mode_rows(ident, reference, noise_level=0.0, relative_tolerance=tol, min_mac=t_mac)
+            fdd_rows = [next((r for r in named if r.mode == lab_n and r.method == "fdd"), None)
+                        for lab_n in reference.labels]
             fdd_hz = [r.frequency_hz if r is not None and r.status == "detected" else None for r in fdd_rows]
             for method in ms:
                 if method == "fdd":
                     est = [(f, None if f is None else r.shape, None) for f, r in zip(fdd_hz, fdd_rows)]
+                elif method == "efdd":
+                    est = _efdd_estimates(e_spectra.get(n), fs_hz, xs, fdd_hz, eo)
                 else:
-                    est = _damping_estimates(method, y, fs_hz, xs, fdd_hz, reference, tol, opts.get(method, {}))
-                for k, (f, shape, zeta) in enumerate(est):
+                    est = _damping_estimates(method, np.ascontiguousarray(y_all[:n]), fs_hz, xs, fdd_hz, reference,
+                                             tol, opts.get(method, {}))
+                found[(n, p, method)] = est
+    rows: list[DurationRow] = []
+    for n, nv in zip(counts, passed):
+        for p in levels:
+            for method in ms:
+                for k, (f, shape, zeta) in enumerate(found[(n, p, method)]):
                     rows.append(DurationRow(
                         duration_s=float(n / fs_hz), n_vehicles=None if nv is None else int(nv), noise_level=p,
                         method=method, mode=reference.labels[k], reference_hz=reference.frequencies_hz[k],

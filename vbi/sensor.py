@@ -51,7 +51,7 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import scipy.signal
@@ -305,19 +305,74 @@ def measure(acc_m_s2: Any, fs_hz: float, sensor: Sensor, *, seed: int) -> tuple[
         The reading minus the static acceleration, m/s^2, at the output rate ``fs_out`` (Hz),
         with the input's number of dimensions; sample ``k`` at ``t = k / fs_out``.
     """
-    if not isinstance(sensor, Sensor):
-        raise ParameterError(f"sensor = {sensor!r}: must be a vbi.sensor.Sensor (see vbi.sensor.preset)")
+    _check_sensor(sensor)
     a = _samples(acc_m_s2)
-    up, down, taps = anti_alias_filter(fs_hz, sensor.output_rate_hz, passband_fraction=sensor.passband_fraction,
-                                       stopband_attenuation_db=sensor.stopband_attenuation_db)
+    filt = _filter(fs_hz, sensor)                     # checks fs_hz and the output rate first
     rng, fs = sensor_noise_generator(seed), float(fs_hz)
     if sensor.noise_density_ug_rthz > 0:
         a = a + rng.standard_normal(a.shape) * (sensor.noise_density_ug_rthz * UG * math.sqrt(fs / 2))
+    a, fs_out = _linear_steps(a, fs, sensor, filt)
+    static = sensor.static_g * G0
+    return digitise(a + static, sensor) - static, fs_out
+
+
+def _check_sensor(sensor: Any) -> None:
+    if not isinstance(sensor, Sensor):
+        raise ParameterError(f"sensor = {sensor!r}: must be a vbi.sensor.Sensor (see vbi.sensor.preset)")
+
+
+def _filter(fs_hz: float, sensor: Sensor) -> tuple[int, int, np.ndarray]:
+    return anti_alias_filter(fs_hz, sensor.output_rate_hz, passband_fraction=sensor.passband_fraction,
+                             stopband_attenuation_db=sensor.stopband_attenuation_db)
+
+
+def _linear_steps(a: np.ndarray, fs: float, sensor: Sensor, filt) -> tuple[np.ndarray, float]:
+    """Steps 2-4 (analogue band, anti-alias filter ``filt`` of :func:`_filter`, resampling):
+    linear in ``a``."""
+    up, down, taps = filt
     a = analogue_band(a, fs, sensor)
     if taps.size:
         a = scipy.signal.resample_poly(a, up, down, axis=0, window=taps)
-    static = sensor.static_g * G0
-    return digitise(a + static, sensor) - static, fs * up / down
+    return a, fs * up / down
+
+
+def measure_many(acc_m_s2: Any, fs_hz: float, sensors: Sequence[Sensor], *, seed: int):
+    """:func:`measure` of one acceleration by several sensors, one at a time (a generator).
+
+    Sensors that differ only in their name and noise density (a density sweep,
+    :func:`vbi.sensor_study.density_sensors`) share the filtering: steps 2-4 are linear and
+    every sensor of one seed draws the same standard-normal noise ``n``, so the filtered
+    ``x + D n`` is the filtered ``x`` plus ``D`` times the filtered ``n`` (equal to
+    :func:`measure` up to round-off); clipping and quantisation follow per sensor.
+
+    Yields
+    ------
+    samples, fs_out : ndarray, float
+        As :func:`measure`, in the order of ``sensors``.
+    """
+    sensors = list(sensors)
+    for s in sensors:
+        _check_sensor(s)
+    a = _samples(acc_m_s2)
+    fs = float(fs_hz)
+    shared: list[tuple[Sensor, tuple]] = []        # (sensor without name and noise, (clean, unit noise, fs_out))
+    for s in sensors:
+        if sum(t.replace(name="", noise_density_ug_rthz=0.0) == s.replace(name="", noise_density_ug_rthz=0.0)
+               for t in sensors) < 2:
+            yield measure(a, fs, s, seed=seed)
+            continue
+        key = s.replace(name="", noise_density_ug_rthz=0.0)
+        got = next((v for k, v in shared if k == key), None)
+        if got is None:
+            filt = _filter(fs_hz, s)
+            clean, fs_out = _linear_steps(a, fs, s, filt)
+            unit = sensor_noise_generator(seed).standard_normal(a.shape) * (UG * math.sqrt(fs / 2))
+            got = (clean, _linear_steps(unit, fs, s, filt)[0], fs_out)
+            shared.append((key, got))
+        clean, noise, fs_out = got
+        y = clean + s.noise_density_ug_rthz * noise if s.noise_density_ug_rthz > 0 else clean
+        static = s.static_g * G0
+        yield digitise(y + static, s) - static, fs_out
 
 
 def noise_floor_psd(sensor: Sensor) -> float:
@@ -366,18 +421,26 @@ def band_rms(x: Any, fs_hz: float, band_hz: tuple[float, float], *, resolution_h
     The one-sided Welch PSD (periodic Hann window, 50 % overlap, ``nperseg = round(fs /
     resolution_hz)``, as the study's FDD) integrated over the lines in ``[f1, f2]``.
     """
+    return band_rms_many(x, fs_hz, [band_hz], resolution_hz=resolution_hz)[0]
+
+
+def band_rms_many(x: Any, fs_hz: float, bands_hz: Sequence[tuple[float, float]], *,
+                  resolution_hz: float = 0.06) -> list[np.ndarray]:
+    """:func:`band_rms` of one record in several bands, from one Welch PSD."""
     a, fs = _samples(x), _real("fs_hz", fs_hz, *_HZ)
-    try:
-        f1, f2 = map(float, band_hz)
-    except (TypeError, ValueError):
-        f1 = f2 = math.nan
-    if not 0 <= f1 < f2 <= fs / 2:
-        raise ParameterError(f"band_hz = {band_hz!r}: must be a pair (f1, f2) with 0 <= f1 < f2 <= fs_hz / 2 = "
-                             f"{fs / 2:g} Hz")
+    checked = []
+    for band in bands_hz:
+        try:
+            f1, f2 = map(float, band)
+        except (TypeError, ValueError):
+            f1 = f2 = math.nan
+        if not 0 <= f1 < f2 <= fs / 2:
+            raise ParameterError(f"band_hz = {band!r}: must be a pair (f1, f2) with 0 <= f1 < f2 <= fs_hz / 2 = "
+                                 f"{fs / 2:g} Hz")
+        checked.append((f1, f2))
     nperseg = min(a.shape[0], max(8, round(fs / _real("resolution_hz", resolution_hz, *_HZ))))
     f, p = scipy.signal.welch(a, fs=fs, nperseg=nperseg, axis=0)
-    sel = (f >= f1) & (f <= f2)
-    return np.sqrt(p[sel].sum(axis=0) * (f[1] - f[0]))
+    return [np.sqrt(p[(f >= f1) & (f <= f2)].sum(axis=0) * (f[1] - f[0])) for f1, f2 in checked]
 
 
 def equivalent_noise_density(level: float, x: Any, fs_hz: float, definition: str = "std") -> np.ndarray:

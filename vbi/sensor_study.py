@@ -33,7 +33,8 @@ import numpy as np
 from . import validate
 from .oma.settings import Settings
 from .oma.study import ReferenceModes, identify_levels
-from .sensor import Sensor, band_rms, equivalent_noise_density, measure, noise_rms, required_dynamic_range_db
+from .sensor import Sensor, band_rms_many, equivalent_noise_density, measure_many, noise_rms, \
+    required_dynamic_range_db
 
 
 @dataclass(frozen=True)
@@ -113,8 +114,8 @@ def identify_sensors(x: Any, fs_hz: float, sensor_x_m: Any, sensors: Iterable[Se
     a = validate.channels("x", x)
     lab = dict(labels or {})
     rows = []
-    for s in sensors:
-        y, fs_out = measure(a, fs_hz, s, seed=seed)
+    sensors = list(sensors)
+    for s, (y, fs_out) in zip(sensors, measure_many(a, fs_hz, sensors, seed=seed)):
         table = identify_levels(y, fs_out, sensor_x_m, settings=settings, noise_levels=(0.0,), reference=reference,
                                 vehicle=vehicle)
         clipped = _clipped_fraction(y, s)
@@ -160,7 +161,7 @@ def required_dynamic_range(x: Any, fs_hz: float, bands_hz: Sequence[tuple[float,
         unclipped and the mode's band RMS at the noise RMS in the same band.
     """
     a = validate.channels("x", x)
-    rms = [band_rms(a, fs_hz, b, resolution_hz=resolution_hz) for b in bands_hz]
+    rms = band_rms_many(a, fs_hz, bands_hz, resolution_hz=resolution_hz)
     return {"peak_m_s2": np.abs(a).max(axis=0).tolist(),
             "band_rms_m_s2": [r.tolist() for r in rms],
             "required_db": [required_dynamic_range_db(a, r).tolist() for r in rms]}

@@ -155,3 +155,14 @@ def test_bad_arrays():
         efdd.efdd_mode(f, s1, u1, 51, nperseg=100)
     with pytest.raises(ParameterError, match="nperseg = 120: frequency_hz, s1 and u1 must have"):
         efdd.efdd_mode(f, s1, u1, 10, nperseg=120)
+
+
+def test_precomputed_spectra_give_the_same_modes(brief_record):
+    # efdd(spectra=...) skips its own FDD: the same modes as from the record
+    freqs = [m[0] for m in MODES]
+    direct = efdd.efdd(brief_record, 500.0, freqs, sensor_x_m=SENSOR_X)
+    F = fdd(brief_record, 500.0, resolution_hz=0.02)
+    given = efdd.efdd(None, 500.0, freqs, sensor_x_m=SENSOR_X, spectra=F)
+    assert [m.damping_ratio for m in given.modes] == [m.damping_ratio for m in direct.modes]
+    with pytest.raises(ParameterError, match="spectra: computed with"):
+        efdd.efdd(None, 500.0, freqs, spectra=fdd(brief_record, 500.0, resolution_hz=0.06))

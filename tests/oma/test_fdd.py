@@ -127,3 +127,33 @@ def test_bad_inputs_raise_clear_errors(clean):
         fdd.sensor_positions([7.5, 15.0], 3)
     with pytest.raises(ParameterError, match=r"sensor_x_m\[1\] = nan: must be a finite number"):
         fdd.sensor_positions([7.5, np.nan, 1.0], 3)
+
+
+def test_decompose_equals_the_svd_of_hermitian_stacks():
+    rng = np.random.default_rng(7)
+    A = rng.standard_normal((50, 3, 3)) + 1j * rng.standard_normal((50, 3, 3))
+    G = A @ np.conj(np.swapaxes(A, 1, 2))
+    s, u1 = fdd.decompose(G)
+    u, sv, _ = np.linalg.svd(G)
+    np.testing.assert_allclose(s, sv, rtol=1e-12, atol=1e-12 * sv.max())
+    np.testing.assert_allclose(np.abs(np.einsum("fi,fi->f", u[:, :, 0].conj(), u1)), 1.0, atol=1e-10)
+
+
+def test_prefix_fdd_equals_fdd_of_each_prefix():
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((20_000, 3))
+    x[:, 2] += 0.3 * x[:, 0]
+    counts = [20_000, 1500, 7001, 1500]
+    for F, n in zip(fdd.prefix_fdd(x, 100.0, counts, resolution_hz=0.2), counts):
+        D = fdd.fdd(x[:n], 100.0, resolution_hz=0.2)
+        assert (F.n_segments, F.nperseg, F.noverlap, F.dof) == (D.n_segments, D.nperseg, D.noverlap, D.dof)
+        np.testing.assert_allclose(F.singular_values, D.singular_values, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(fdd.mac(F.first_vector, D.first_vector), 1.0, atol=1e-9)
+    # max_hz: lines above are left at zero, those below are unchanged
+    F = fdd.prefix_fdd(x, 100.0, [7001], resolution_hz=0.2, max_hz=10.0)[0]
+    D = fdd.fdd(x[:7001], 100.0, resolution_hz=0.2)
+    k = int(np.searchsorted(F.frequency_hz, 10.0)) + 1
+    np.testing.assert_allclose(F.singular_values[:k], D.singular_values[:k], rtol=1e-10)
+    assert not F.singular_values[k:].any()
+    with pytest.raises(ParameterError, match="resolution_hz = 0.2: needs segments"):
+        fdd.prefix_fdd(x, 100.0, [100], resolution_hz=0.2)

@@ -61,7 +61,7 @@ import scipy.fft
 
 from .. import validate
 from ..errors import ParameterError
-from .fdd import fdd, mac, normalise_shape
+from .fdd import FddResult, fdd, mac, normalise_shape, segment_length
 from ._results import ModeArrays, csv_table, json_text
 from .decrement import amplitude_range_of, decay_fit, lag_window, max_lag
 
@@ -259,7 +259,8 @@ class EfddResult(ModeArrays):
 def efdd(x: Any, fs_hz: float, frequencies_hz: Sequence[float], *, resolution_hz: float = 0.02,
          window: str = "hann", overlap: float = 0.5, detrend: str = "constant", peak_search: float = 0.02,
          mac_threshold: float = 0.8, min_level: float = 0.01, amplitude_range: Sequence[float] = (0.9, 0.2),
-         correct_window: bool = True, min_bell_halfwidths: float = 3.0, sensor_x_m: Any = None) -> EfddResult:
+         correct_window: bool = True, min_bell_halfwidths: float = 3.0, sensor_x_m: Any = None,
+         spectra: FddResult | None = None) -> EfddResult:
     """FDD of ``x`` at ``resolution_hz``, then EFDD at the ``s1`` maximum nearest each frequency.
 
     Parameters
@@ -278,12 +279,22 @@ def efdd(x: Any, fs_hz: float, frequencies_hz: Sequence[float], *, resolution_hz
         each requested frequency.
     mac_threshold, min_level, amplitude_range, correct_window, min_bell_halfwidths, sensor_x_m
         As :func:`efdd_mode`.
+    spectra : FddResult, optional
+        That FDD already computed (e.g. by :func:`vbi.oma.fdd.prefix_fdd`); ``x`` is then not
+        read.  Its line spacing must be ``fs / round(fs / resolution_hz)``.
 
     Returns
     -------
     EfddResult
     """
-    F = fdd(x, fs_hz, resolution_hz=resolution_hz, window=window, overlap=overlap, detrend=detrend)
+    if spectra is None:
+        F = fdd(x, fs_hz, resolution_hz=resolution_hz, window=window, overlap=overlap, detrend=detrend)
+    else:
+        F = spectra
+        if F.nperseg != segment_length(fs_hz, resolution_hz) or F.window != window:
+            raise ParameterError(f"spectra: computed with {F.nperseg} samples per segment and window {F.window!r}; "
+                                 f"efdd needs {segment_length(fs_hz, resolution_hz)} (resolution_hz = "
+                                 f"{resolution_hz:g}) and {window!r}")
     ps = _fraction("peak_search", peak_search)
     f, s1 = F.frequency_hz, F.s1
     modes = []

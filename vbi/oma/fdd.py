@@ -6,7 +6,7 @@ Plain functions over arrays ``x`` (samples x channels) sampled at ``fs_hz``, in 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -191,10 +191,14 @@ def _spectra(x: np.ndarray, fs_hz: float, resolution_hz: float, window: str, ove
 
 def _cross(X: np.ndarray, w: np.ndarray, fs_hz: float, nperseg: int, K: int) -> np.ndarray:
     """One-sided density ``G[f, i, j] = mean_k X_i X_j^*`` scaled like scipy.signal.csd."""
-    G = np.einsum("ikf,jkf->fij", X, X.conj(), optimize=True)
+    return _scaled(np.einsum("ikf,jkf->fij", X, X.conj(), optimize=True), w, fs_hz, nperseg, K)
+
+
+def _scaled(G: np.ndarray, w: np.ndarray, fs_hz: float, nperseg: int, K: int) -> np.ndarray:
+    """``sum_k X_i X_j^*`` of ``K`` segments (overwritten) as a one-sided density."""
     scale = np.full(G.shape[0], 2.0 / (fs_hz * float(np.sum(w * w)) * K))
     scale[0] /= 2.0
-    if nperseg % 2 == 0:
+    if nperseg % 2 == 0 and G.shape[0] == nperseg // 2 + 1:   # the Nyquist line (if G holds it)
         scale[-1] /= 2.0
     G *= scale[:, None, None]
     return G
@@ -323,6 +327,60 @@ def fdd(x: Any, fs_hz: float, *, resolution_hz: float = 0.06, window: str = "han
     return FddResult(frequency_hz=np.fft.rfftfreq(nperseg, 1.0 / fs_hz), singular_values=s,
                      first_vector=u1, fs_hz=fs_hz, nperseg=nperseg,
                      noverlap=noverlap, n_segments=K, dof=welch_dof(w, nperseg - noverlap, K), window=window)
+
+
+def prefix_fdd(x: Any, fs_hz: float, counts: Sequence[int], *, resolution_hz: float = 0.06, window: str = "hann",
+               overlap: float = 0.5, detrend: str = "constant", max_hz: float | None = None) -> list[FddResult]:
+    """:func:`fdd` of the prefixes ``x[:n]`` for each ``n`` in ``counts``, from one pass over ``x``.
+
+    Welch's segments start at sample 0 with a fixed step, so the segments of a prefix are the
+    first ``K(n)`` segments of the longest prefix: their spectra are computed once and their
+    cross products summed cumulatively.  Each result equals ``fdd(x[:n], ...)`` up to the
+    order of the sums (round-off).
+
+    Parameters
+    ----------
+    x, fs_hz, resolution_hz, window, overlap, detrend
+        As :func:`fdd`.
+    counts : sequence of int
+        Prefix lengths, samples (each at least one segment, at most ``len(x)``).
+    max_hz : float, optional
+        Decompose only the lines up to this frequency (the first above it included); the
+        singular values and vectors of the lines above are left at zero.
+
+    Returns
+    -------
+    list of FddResult
+        In the order of ``counts``.
+
+    Raises
+    ------
+    ParameterError
+        If a prefix is shorter than one segment (message as :func:`segment_plan`).
+    """
+    fs_hz = validate.positive("fs_hz", fs_hz)
+    a = validate.channels("x", x)
+    ns = [validate.integer("counts", n, lo=1, hi=a.shape[0]) for n in counts]
+    if not ns:
+        return []
+    plans = [segment_plan(n, fs_hz, resolution_hz, overlap) for n in ns]
+    X, w, nperseg, noverlap, _ = _spectra(a[:max(ns)], fs_hz, resolution_hz, window, overlap, detrend)
+    Ks = sorted({k for _, _, k in plans})
+    f = np.fft.rfftfreq(nperseg, 1.0 / fs_hz)
+    top = len(f) if max_hz is None else min(len(f), int(np.searchsorted(f, float(max_hz))) + 1)
+    sums, acc, k0 = {}, None, 0
+    for k in Ks:                                   # cumulative sums over segment blocks
+        Xb = X[:, k0:k, :top]
+        part = np.einsum("ikf,jkf->fij", Xb, Xb.conj(), optimize=True)
+        acc = part if acc is None else acc + part
+        sums[k], k0 = acc, k
+    out = []
+    for _, _, K in plans:
+        s, u1 = np.zeros((len(f), a.shape[1])), np.zeros((len(f), a.shape[1]), complex)
+        s[:top], u1[:top] = decompose(_scaled(sums[K].copy(), w, fs_hz, nperseg, K))
+        out.append(FddResult(frequency_hz=f, singular_values=s, first_vector=u1, fs_hz=fs_hz, nperseg=nperseg,
+                             noverlap=noverlap, n_segments=K, dof=welch_dof(w, nperseg - noverlap, K), window=window))
+    return out
 
 
 def decompose(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
