@@ -119,6 +119,10 @@ def test_tiny_monte_carlo_end_to_end(tmp_path):
     assert len(rows) == 2 * 2 * 2 * 3 * 3              # seeds x levels x definitions x methods x modes
     again = montecarlo_study.run_study(cs, jobs=1, progress=False, cache_dir=tmp_path)
     np.testing.assert_array_equal([r["frequency_hz"] for r in again], [r["frequency_hz"] for r in rows])
+    # several lists in one pool: each list's rows, as run_study gives them (here from the cache)
+    first, second = montecarlo_study.run_groups([cs[1:], cs[:1]], jobs=2, progress=False, cache_dir=tmp_path)
+    assert [r["seed"] for r in first] == [2] * (len(rows) // 2) and [r["seed"] for r in second] == [1] * (len(rows) // 2)
+    np.testing.assert_array_equal([r["frequency_hz"] for r in second + first], [r["frequency_hz"] for r in rows])
     # no noise: the same identification for both definitions
     z_std = [r for r in rows if r["noise_level"] == 0 and r["definition"] == "std"]
     z_pk = [r for r in rows if r["noise_level"] == 0 and r["definition"] == "peak"]

@@ -296,8 +296,20 @@ def truth(params, n_modes: int = 3) -> dict[str, tuple[float, float]]:
 def run_study(cases_: Sequence[SeedCase], *, jobs: int | None = None, progress: bool = True,
               cache_dir: str | os.PathLike | None = None) -> list[dict]:
     """All rows of the study: :func:`seed_study` of every case through :func:`map_seeds`."""
-    return [r for rows in map_seeds(seed_study, cases_, jobs=jobs, progress=progress, cache_dir=cache_dir)
-            for r in rows]
+    return run_groups([cases_], jobs=jobs, progress=progress, cache_dir=cache_dir)[0]
+
+
+def run_groups(groups: Sequence[Sequence[SeedCase]], *, jobs: int | None = None, progress: bool = True,
+               cache_dir: str | os.PathLike | None = None) -> list[list[dict]]:
+    """:func:`run_study` of several lists of cases in one process pool (no idle workers between
+    the lists); the rows of each list, in order."""
+    groups = [list(g) for g in groups]
+    results = map_seeds(seed_study, [c for g in groups for c in g], jobs=jobs, progress=progress, cache_dir=cache_dir)
+    out, k = [], 0
+    for g in groups:
+        out.append([r for rows in results[k:k + len(g)] for r in rows])
+        k += len(g)
+    return out
 
 
 #: Columns of the study's CSV (:func:`write_rows`), in order.
