@@ -35,8 +35,8 @@ sensor:                             # chapter 9
   # ~80 % of a lightly damped mode's response power and little of its neighbours'.
   mode_band_halfwidths: 3.0
 
-# Per-seed results (a few kB) are cached (.cache/vbi/inspection); records (~52 MB each at
-# 500 Hz with the bridge channels) are kept in the simulation cache only if true.
-# ASSUMPTION: false -- 60 records would take ~3 GB; a record is simulated once per seed and
-# both chapters' analyses run on it in one pass.
-cache_records: false
+# Per-seed results (a few kB) are cached (.cache/vbi/montecarlo). The records come through the
+# simulation cache: vehicle = the parked vehicles' channels only (~17 MB a record), the same
+# entries chapter 6 keeps for seeds 1-20 (parameters/montecarlo.yaml), so each draw is simulated
+# once for chapters 6, 7 and 9; all = with the bridge channels (~52 MB); none = in memory only.
+keep_records: vehicle

@@ -12,7 +12,11 @@ definitions: [std, peak]         # what p is a fraction of (vbi.oma.noise.noise_
 methods: [fdd, efdd, ssi]        # FDD frequencies/shapes; EFDD and SSI-cov also damping (their
                                  #   settings: parameters/identification.yaml, efdd.* and ssi.*)
 confidence: 0.95                 # Wilson intervals of the detection rates
-cache_records: false             # ASSUMPTION: a record (3 x 3 channels x 714,000 samples) is ~51 MB;
-                                 #   150 of them (7.7 GB) do not fit the simulation cache (2 GB cap),
-                                 #   so each seed is simulated in memory and fully analysed in one
-                                 #   pass; only the per-seed result rows (~30 kB) are cached.
+keep_records:                    # what the simulation cache (vbi.cache) keeps of each seed's record
+  channels: vehicle              # the parked vehicles' channels only (3 x 714,000 samples, ~17 MB);
+                                 #   none: simulate in memory; all: with the bridge channels (~52 MB)
+  seeds: 20                      # ... for the first 20 seeds of each class: the draws that chapters 7
+                                 #   and 9 analyse too (parameters/inspection.yaml), read back there
+                                 #   instead of simulated again. ASSUMPTION: all 150 records (7.7 GB
+                                 #   whole, 2.6 GB as vehicle channels) would not fit the cache's
+                                 #   2 GB cap; 60 vehicle records take ~1 GB.

@@ -139,6 +139,21 @@ def test_bad_entry_is_removed_and_recomputed(tmp_path, params, damage):
     _same(rec, Record.load(npz))
 
 
+def test_vehicle_channels_entry_is_its_own_key_and_keeps_only_the_vehicle_channels(tmp_path, params):
+    sim = FakeSimulate()
+    whole = cache.cached_simulate(params, cache_dir=tmp_path, simulate=sim)
+    slim = cache.cached_simulate(params, cache_dir=tmp_path, simulate=sim, channels="vehicle")
+    again = cache.cached_simulate(params, cache_dir=tmp_path, simulate=sim, channels="vehicle")
+    assert len(sim.calls) == 2                       # one per kind of entry, then a hit
+    np.testing.assert_array_equal(slim.vehicle_acc, whole.vehicle_acc)
+    np.testing.assert_array_equal(again.vehicle_acc, whole.vehicle_acc)
+    assert slim.bridge_acc.shape == (whole.n_samples, 0) and again.bridge_x.shape == (0,)
+    assert cache.cache_key(params, channels="vehicle") != cache.cache_key(params)
+    assert len(list(tmp_path.glob("*.npz"))) == 2
+    with pytest.raises(ParameterError, match="channels = 'bridge': must be one of all, vehicle"):
+        cache.cached_simulate(params, cache_dir=tmp_path, simulate=sim, channels="bridge")
+
+
 def test_cache_dir_argument_env_and_default(tmp_path, monkeypatch, params):
     monkeypatch.setenv(cache.ENV_VAR, str(tmp_path / "env"))
     assert cache.cache_dir() == tmp_path / "env"

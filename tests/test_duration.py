@@ -104,7 +104,8 @@ def test_inspection_file_loads_and_bad_entries_are_named(tmp_path):
     for old, new, match in (("count: 20", "count: 0", "seeds.count = 0"),
                             ("[A, B, C]", "[A, X]", r"roughness_classes\[1\] = 'X'"),
                             ("params_file: paper.yaml", "params_file: nope.yaml", "params_file = 'nope.yaml'"),
-                            ("cache_records: false", "cache_records: false\nextra: 1", "extra: unknown key")):
+                            ("keep_records: vehicle", "keep_records: vehicle\nextra: 1", "extra: unknown key"),
+                            ("keep_records: vehicle", "keep_records: bridge", "keep_records = 'bridge': must be one of none, vehicle, all")):
         for name in ("paper.yaml", "identification.yaml", "sensors.yaml"):
             (tmp_path / name).write_text((I.default_inspection_path().parent / name).read_text())
         p = tmp_path / "inspection.yaml"

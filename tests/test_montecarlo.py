@@ -153,3 +153,12 @@ def test_study_file_and_its_mistakes(tmp_path):
     bad.write_text(text.replace("count: 50", "count: 0"))
     with pytest.raises(VbiError, match="seeds.count = 0"):
         montecarlo_study.load_study(bad)
+    bad.write_text(text.replace("channels: vehicle", "channels: bridge"))
+    with pytest.raises(VbiError, match="keep_records.channels = 'bridge'"):
+        montecarlo_study.load_study(bad)
+    # the first keep_records.seeds seeds of each class keep their vehicle channels, the rest none
+    from vbi import parameters
+    from vbi.oma.settings import load_settings
+    cs = montecarlo_study.cases(spec, parameters.paper(), load_settings(), seeds=(spec.keep_record_seeds,
+                                                                                spec.keep_record_seeds + 1))
+    assert [c.keep_record for c in cs] == ["vehicle", "none"] * len(spec.classes)

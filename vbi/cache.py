@@ -8,7 +8,8 @@ An entry is keyed by a SHA-256 (:func:`cache_key`) of
   directly or not (so editing the model invalidates old records even without a version
   bump; editing e.g. the identification code does not),
 * the content of an explicit ``traffic`` / ``profile`` (their arrays, not their identity),
-* ``duration_s`` when given.
+* ``duration_s`` when given,
+* ``channels`` when only the parked vehicles' channels are kept (:func:`vehicle_channels`).
 
 Folder layout (``<dir>`` from :func:`cache_dir`)::
 
@@ -44,7 +45,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import __version__
-from .errors import InputFileError
+from .errors import InputFileError, ParameterError
 from .files import atomic_write
 from .parameters import Parameters, digest, to_dict
 from .record import Record
@@ -161,12 +162,18 @@ def code_digest(root_module: str = "simulation", package_dir: Path = _PACKAGE_DI
     return h.hexdigest()
 
 
+#: What an entry keeps (:func:`cached_simulate`): the whole record, or only the parked
+#: vehicles' channels (a third of the size: what the identification chapters read).
+CHANNELS = ("all", "vehicle")
+
+
 def cache_key(params: Parameters, traffic=None, profile=None, *, duration_s: float | None = None,
-              code: str | None = None) -> str:
+              code: str | None = None, channels: str = "all") -> str:
     """The SHA-256 hex key of one simulation (see the module docstring for what enters it).
 
     ``code`` is :func:`code_digest` (computed when None); pass it to keep one value for a
-    whole operation while the sources may be edited.
+    whole operation while the sources may be edited.  ``channels`` (:data:`CHANNELS`) enters
+    the key unless it is ``"all"`` (so the keys of whole records are those of earlier versions).
     """
     extra = {
         "vbi_version": __version__,
@@ -175,7 +182,17 @@ def cache_key(params: Parameters, traffic=None, profile=None, *, duration_s: flo
         "profile": content_digest(profile),
         "duration_s": duration_s,
     }
+    if channels != "all":
+        extra["channels"] = channels
     return digest(params, extra)
+
+
+def vehicle_channels(record: Record) -> Record:
+    """The record with only the parked vehicles' channels: the bridge channels become empty
+    (``samples x 0``, no positions) and the drive-by channels are dropped."""
+    ns = record.vehicle_acc.shape[0]
+    return dataclasses.replace(record, bridge_acc=np.zeros((ns, 0)), bridge_disp=np.zeros((ns, 0)),
+                               bridge_x=np.zeros(0), driveby_acc=None, driveby_x=None)
 
 
 def cache_path(params: Parameters, traffic=None, profile=None, *, duration_s: float | None = None,
@@ -267,7 +284,7 @@ def _write_entry(npz: Path, record: Record, meta: dict) -> None:
 def cached_simulate(params: Parameters, traffic=None, profile=None, *,
                     cache_dir: str | os.PathLike | None = None, progress: bool = False,
                     duration_s: float | None = None,
-                    simulate: Callable[..., Record] | None = None) -> Record:
+                    simulate: Callable[..., Record] | None = None, channels: str = "all") -> Record:
     """:func:`vbi.simulation.simulate` through the on-disk cache.
 
     Parameters
@@ -275,6 +292,10 @@ def cached_simulate(params: Parameters, traffic=None, profile=None, *,
     params, traffic, profile, duration_s, progress
         As for :func:`vbi.simulation.simulate` (``traffic``/``profile`` None: generated there
         from ``params.seed``).  ``progress`` does not enter the key.
+    channels : {"all", "vehicle"}
+        Keep (and return) the whole record, or only the parked vehicles' channels
+        (:func:`vehicle_channels`: ~17 MB instead of ~52 MB for the paper's record), so
+        that the records the ensemble chapters share fit the cache.
     cache_dir
         Cache folder; default :func:`cache_dir` (``$VBI_CACHE_DIR``, ``<repo>/.cache/vbi``,
         ``~/.cache/vbi``).
@@ -296,8 +317,10 @@ def cached_simulate(params: Parameters, traffic=None, profile=None, *,
     except OSError as exc:
         raise InputFileError(f"{directory}: cannot use as the simulation cache folder "
                              f"({exc.strerror or exc})") from None
+    if channels not in CHANNELS:
+        raise ParameterError(f"channels = {channels!r}: must be one of {', '.join(CHANNELS)}")
     code = code_digest()
-    key = cache_key(params, traffic, profile, duration_s=duration_s, code=code)
+    key = cache_key(params, traffic, profile, duration_s=duration_s, code=code, channels=channels)
     npz = directory / f"{key}.npz"
     with _locked(directory / f"{key}.lock"):
         if check_entry(npz, key, code) is None:
@@ -309,6 +332,8 @@ def cached_simulate(params: Parameters, traffic=None, profile=None, *,
         if duration_s is not None:
             kwargs["duration_s"] = duration_s
         record = simulate(params, traffic, profile, **kwargs)
+        if channels == "vehicle":
+            record = vehicle_channels(record)
         meta = {
             "key": key,
             "version": __version__,
@@ -316,6 +341,7 @@ def cached_simulate(params: Parameters, traffic=None, profile=None, *,
             "traffic_sha256": content_digest(traffic),
             "profile_sha256": content_digest(profile),
             "duration_s": duration_s,
+            "channels": channels,
             "params": to_dict(params),
         }
         _write_entry(npz, record, meta)

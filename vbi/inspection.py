@@ -7,9 +7,10 @@ once and runs both analyses on the record in one pass -- the duration study of
 few kB.  :func:`run` fans the seeds out with :func:`vbi.montecarlo.map_seeds`, which caches each
 seed's result on disk keyed by the fully resolved item (parameter set, identification
 settings, sensors, durations, levels, methods) and the package's source, so any chapter asking
-again reads it back.  Records are
-kept in the simulation cache (:func:`vbi.cache.cached_simulate`) only with
-``cache_records: true``: a record with its bridge channels is ~52 MB.
+again reads it back.  The records come through the simulation cache
+(:func:`vbi.cache.cached_simulate`) with ``keep_records: vehicle`` (the vehicle channels,
+~17 MB a record; ``all``: ~52 MB with the bridge channels; ``none``: simulated in memory):
+chapter 6 keeps the same draws, so these chapters read them instead of simulating again.
 
 The settings live in ``parameters/inspection.yaml`` (:func:`load_inspection`).  Traffic,
 roughness, the "p %" noise and the sensor noise are drawn from the seed on independent streams
@@ -32,7 +33,7 @@ from .files import atomic_write, read_yaml
 
 _PACKAGE = Path(__file__).resolve().parent
 _KEYS = ("params_file", "settings_file", "sensors_file", "seeds", "roughness_classes", "duration", "sensor",
-         "cache_records")
+         "keep_records")
 _DURATION = ("durations_s", "noise_levels", "methods", "modes", "detection_probability")
 _SENSOR = ("presets", "density_base", "densities_ug_rthz", "equivalent_levels", "mode_band_halfwidths")
 
@@ -53,7 +54,7 @@ class Inspection:
     roughness_classes: tuple[str, ...]
     duration: dict
     sensor: dict
-    cache_records: bool
+    keep_records: str
     source: str = ""
 
 
@@ -85,7 +86,8 @@ def load_inspection(path: str | os.PathLike | None = None) -> Inspection:
     return Inspection(params_file=files["params_file"], settings_file=files["settings_file"],
                       sensors_file=files["sensors_file"], seeds=tuple(range(first, first + count)),
                       roughness_classes=tuple(classes), duration=dur, sensor=sen,
-                      cache_records=validate.boolean("cache_records", d["cache_records"]), source=w)
+                      keep_records=validate.choice("keep_records", d["keep_records"], ("none", "vehicle", "all")),
+                      source=w)
 
 
 def items(config: Inspection, *, classes: Sequence[str] | None = None, seeds: Sequence[int] | None = None,
@@ -110,7 +112,7 @@ def items(config: Inspection, *, classes: Sequence[str] | None = None, seeds: Se
             params = to_dict(load(config.params_file, {"roughness.iso_class": c, "seed": int(s)}))
             out.append({"roughness_class": c, "seed": int(s), "params": params, "settings": settings,
                         "sensors": {n: sensors[n].to_dict() for n in names}, "duration": dur,
-                        "sensor": dict(config.sensor), "cache_records": config.cache_records})
+                        "sensor": dict(config.sensor), "keep_records": config.keep_records})
     return out
 
 
@@ -140,7 +142,8 @@ def analyse_seed(item: dict) -> dict:
         settings = Settings.from_dict(item["settings"])
         sensors = {n: Sensor.from_dict(n, {k: v for k, v in d.items() if k != "name"})
                    for n, d in item["sensors"].items()}
-        rec = cached_simulate(params) if item["cache_records"] else simulation.simulate(params, progress=False)
+        keep = item["keep_records"]
+        rec = simulation.simulate(params, progress=False) if keep == "none" else cached_simulate(params, channels=keep)
         x, fs, xs = rec.vehicle_acc, float(rec.fs), rec.sensor_x
         labels = {"seed": item["seed"], "roughness_class": item["roughness_class"]}
         ref = reference_modes(params.bridge, xs, settings.n_reference_modes, sign_min_fraction=settings.sign_min_fraction)

@@ -4,8 +4,9 @@ noise level, noise definition and method; over seeds, :func:`vbi.montecarlo.map_
 ``parameters/montecarlo.yaml`` (:func:`load_study`) gives the seeds, road classes, levels,
 definitions and methods; :func:`cases` turns it into one :class:`SeedCase` per (class, seed);
 :func:`seed_study` is the picklable task; :func:`run_study` fans it out.  Each seed is simulated
-in memory and analysed in one pass (``cache_records``: the records are ~51 MB each, the
-per-seed rows ~30 kB).  The speed comes from linearity in the noise (:func:`seed_study`, Notes).
+and analysed in one pass; only the records of the first seeds, which chapters 7 and 9 analyse
+too, are kept in the simulation cache, and only their vehicle channels (``keep_records``: a
+whole record is ~52 MB, its vehicle channels ~17 MB, the per-seed rows ~30 kB).  The speed comes from linearity in the noise (:func:`seed_study`, Notes).
 """
 from __future__ import annotations
 
@@ -23,6 +24,8 @@ _PACKAGE_DIR = Path(__file__).resolve().parent
 
 #: Identification methods of the per-seed study.
 METHODS = ("fdd", "efdd", "ssi")
+#: What the simulation cache keeps of a seed's record: nothing, the vehicle channels, all.
+KEEP_RECORDS = ("none", "vehicle", "all")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,7 +36,8 @@ class SeedCase:
     already set) and of the identification settings; ``noise_levels`` (p, 0.1 = 10 %),
     ``definitions`` (:data:`vbi.oma.noise.NOISE_DEFINITIONS`), ``methods`` (:data:`METHODS`),
     ``duration_s`` (s, None: the parameter set's) and
-    ``cache_record`` (keep the record in :mod:`vbi.cache`).
+    ``keep_record`` (``"none"``: simulate in memory; ``"vehicle"`` or ``"all"``: through
+    :func:`vbi.cache.cached_simulate` with those ``channels``).
     """
     params: dict
     settings: dict
@@ -41,15 +45,15 @@ class SeedCase:
     definitions: tuple
     methods: tuple
     duration_s: float | None = None
-    cache_record: bool = False
+    keep_record: str = "none"
 
 
 def _record_of(case: SeedCase):
     from . import parameters, simulation
     from .cache import cached_simulate
     params = parameters.Parameters.from_dict(case.params)
-    if case.cache_record:
-        return cached_simulate(params, duration_s=case.duration_s)
+    if case.keep_record != "none":
+        return cached_simulate(params, duration_s=case.duration_s, channels=case.keep_record)
     kw = {} if case.duration_s is None else {"duration_s": case.duration_s}
     return simulation.simulate(params, progress=False, **kw)
 
@@ -222,8 +226,9 @@ def seed_study(case: SeedCase) -> list[dict]:
 class StudySpec:
     """The Monte Carlo study of ``parameters/montecarlo.yaml``: ``seeds`` (the list),
     ``book_seed``, road ``classes``, ``noise_levels`` (p), ``definitions``, ``methods``,
-    ``confidence`` (Wilson intervals) and ``cache_records`` (the methods' own settings are
-    those of ``parameters/identification.yaml``)."""
+    ``confidence`` (Wilson intervals), ``keep_records`` (what the simulation cache keeps:
+    ``"none"``, ``"vehicle"`` or ``"all"``) for the first ``keep_record_seeds`` seeds (the
+    methods' own settings are those of ``parameters/identification.yaml``)."""
     seeds: tuple[int, ...]
     book_seed: int
     classes: tuple[str, ...]
@@ -231,7 +236,8 @@ class StudySpec:
     definitions: tuple[str, ...]
     methods: tuple[str, ...]
     confidence: float
-    cache_records: bool
+    keep_records: str
+    keep_record_seeds: int
 
 
 def default_study_path() -> Path:
@@ -246,11 +252,10 @@ def load_study(path: str | os.PathLike | None = None) -> StudySpec:
     v = validate
     d = v.mapping("montecarlo", read_yaml(path or default_study_path(), "Monte Carlo study file"),
                   ("seeds", "book_seed", "classes", "noise_levels", "definitions", "methods", "confidence",
-                   "cache_records"))
+                   "keep_records"))
     sd = v.mapping("seeds", d["seeds"], ("first", "count"))
     first, count = v.integer("seeds.first", sd["first"], lo=0), v.integer("seeds.count", sd["count"], lo=1)
-    if not isinstance(d["cache_records"], bool):
-        v.fail("cache_records", d["cache_records"], "true or false")
+    kr = v.mapping("keep_records", d["keep_records"], ("channels", "seeds"))
     return StudySpec(
         seeds=tuple(range(first, first + count)), book_seed=v.integer("book_seed", d["book_seed"], lo=0),
         classes=tuple(v.choice(f"classes[{i}]", c, tuple("ABCDEFGH")) for i, c in
@@ -261,7 +266,8 @@ def load_study(path: str | os.PathLike | None = None) -> StudySpec:
         methods=tuple(v.choice(f"methods[{i}]", x, METHODS) for i, x in
                       enumerate(v.sequence("methods", d["methods"], min_length=1))),
         confidence=v.number("confidence", d["confidence"], lo=0.0, hi=1.0, lo_open=True, hi_open=True),
-        cache_records=d["cache_records"])
+        keep_records=v.choice("keep_records.channels", kr["channels"], KEEP_RECORDS),
+        keep_record_seeds=v.integer("keep_records.seeds", kr["seeds"], lo=0))
 
 
 def study_seeds(n: int | None = None, path: str | os.PathLike | None = None) -> tuple[int, ...]:
@@ -281,7 +287,8 @@ def cases(spec: StudySpec, params, settings, *, seeds: Sequence[int] | None = No
             out.append(SeedCase(params=to_dict(p), settings=settings.to_dict(), noise_levels=spec.noise_levels,
                                 definitions=spec.definitions, methods=spec.methods,
                                 duration_s=duration_s,
-                                cache_record=spec.cache_records))
+                                keep_record=spec.keep_records if seed in spec.seeds[:spec.keep_record_seeds]
+                                else "none"))
     return out
 
 
