@@ -23,7 +23,10 @@ the twisted factor of the constant part plus a Woodbury correction (other round-
 relative), and when the static equilibrium moved from ``np.linalg.solve`` (whose last bits
 depended on the number of BLAS threads) to the kernel's own band factorisation. On a new
 machine (AMD EPYC, AVX-512) the unchanged code of that last commit gave other digests, which
-is why the arrays themselves are stored now, computed there by that code.
+is why the arrays themselves are stored now, computed there by that code.  Regenerated on
+2026-12-21 (AMD EPYC, AVX2) when the road profile's cosine sum became a phasor recurrence
+(profile heights change by < 1e-13 of their amplitude sum; the records by <= 6e-11 of each
+channel's largest value against the previous arrays).
 Regenerate with
 ``python tests/test_simulation.py --write-reference`` only in a commit that says why.
 """
