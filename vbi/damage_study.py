@@ -158,8 +158,10 @@ def scenario_cases(spec: DamageSpec, params, settings, *, n_seeds: int | None = 
     """The :class:`vbi.montecarlo_study.SeedCase` lists of the study.
 
     ``"baseline"``: the intact bridge on the first ``n_seeds`` seeds of the Monte Carlo list
-    (the same cases as chapter 6, so their results are shared); each zone: the damaged bridge
-    (``later_factor``) on the next ``n_seeds`` seeds.  The seeds and the EFDD resolution are
+    (the same draws as chapter 6, whose vehicle channels chapter 6 keeps in the simulation
+    cache: ``keep_records`` of ``parameters/montecarlo.yaml``); each zone: the damaged bridge
+    (``later_factor``) on the next ``n_seeds`` seeds, simulated in memory (no other chapter
+    reads them).  The seeds and the EFDD resolution are
     those of ``parameters/montecarlo.yaml``; the noise levels, the definition and the methods
     are the study's own (a subset of the Monte Carlo chapter's, to fit the chapter's budget).
     """
@@ -172,8 +174,9 @@ def scenario_cases(spec: DamageSpec, params, settings, *, n_seeds: int | None = 
     cls = spec.classes if classes is None else tuple(classes)
     out = {"baseline": cases(mc, params, settings, seeds=mc.seeds[:n], classes=cls)}
     for name, zone in spec.zones.items():
-        out[name] = cases(mc, damaged(params, zone, spec.later_factor), settings, seeds=mc.seeds[n:2 * n],
-                          classes=cls)
+        out[name] = [dataclasses.replace(c, keep_record="none") for c in
+                     cases(mc, damaged(params, zone, spec.later_factor), settings, seeds=mc.seeds[n:2 * n],
+                           classes=cls)]
     return out
 
 
