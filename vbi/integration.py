@@ -1,11 +1,8 @@
 """Generalized-alpha time stepping of the coupled vehicle-bridge system (Eqs. 14-32).
 
-The compiled kernel: it takes arrays only, gathered in the named tuples of
-:mod:`vbi.kernel_data`, and imports nothing from :mod:`vbi`.  Every compiled function
-sits in this file, because numba's on-disk cache is invalidated per source file.  They are
-compiled with ``error_model="numpy"``: a float division no longer tests its denominator for
-zero to raise (none is zero for checked parameters), which saves ~7 % of a step and leaves
-every bit of the record as it was.
+The compiled kernel: arrays only (the named tuples of :mod:`vbi.kernel_data`), no other vbi
+import; every compiled function sits here (numba's disk cache is invalidated per file), and
+``error_model="numpy"`` spares each division a zero test (none is zero): 7 % faster, same bits.
 
 Scheme (Chung & Hulbert 1993) for ``M a + C v + K d = F`` with time-varying matrices::
 
