@@ -157,28 +157,17 @@ def _efdd_estimates(spectra, fs: float, xs: np.ndarray, fdd_hz: list, options: M
     opts = {k: v for k, v in options.items() if k not in ("sensor_x_m", "spectra")}
     try:
         res = efdd(None, fs, [fdd_hz[k] for k in want], sensor_x_m=xs, spectra=spectra, **opts)
-    except ParameterError:  # as _damping_estimates: no estimates rather than a failed study
+    except ParameterError:  # as _ssi_estimates: no estimates rather than a failed study
         return out
     for k, m in zip(want, res.modes):
         out[k] = (m.frequency_hz, m.shape, m.damping_ratio)
     return out
 
 
-def _damping_estimates(method: str, y: np.ndarray, fs: float, xs: np.ndarray, fdd_hz: list, reference: ReferenceModes,
-                       tol: float, options: Mapping[str, Any]) -> list[tuple]:
-    """``(f, shape, zeta)`` per reference mode by EFDD or SSI-cov (``(None, None, None)``: none)."""
+def _ssi_estimates(y: np.ndarray, fs: float, xs: np.ndarray, reference: ReferenceModes, tol: float,
+                   options: Mapping[str, Any]) -> list[tuple]:
+    """``(f, shape, zeta)`` per reference mode by SSI-cov (``(None, None, None)``: none)."""
     none = (None, None, None)
-    if method == "efdd":
-        want = [k for k, f in enumerate(fdd_hz) if f is not None]
-        out = [none] * len(fdd_hz)
-        if want:
-            try:
-                res = efdd(y, fs, [fdd_hz[k] for k in want], sensor_x_m=xs, **options)
-            except ParameterError:  # prefix too short for the EFDD's own resolution
-                return out
-            for k, m in zip(want, res.modes):
-                out[k] = (m.frequency_hz, m.shape, m.damping_ratio)
-        return out
     try:
         res = ssi_cov(y, fs, sensor_x_m=xs, **options)
     except ParameterError:  # prefix too short for the correlations
@@ -267,8 +256,8 @@ def identify_prefixes(x: Any, fs_hz: float, sensor_x_m: Any, *, durations_s: Any
                 elif method == "efdd":
                     est = _efdd_estimates(e_spectra.get(n), fs_hz, xs, fdd_hz, eo)
                 else:
-                    est = _damping_estimates(method, np.ascontiguousarray(y_all[:n]), fs_hz, xs, fdd_hz, reference,
-                                             tol, opts.get(method, {}))
+                    est = _ssi_estimates(np.ascontiguousarray(y_all[:n]), fs_hz, xs, reference, tol,
+                                         opts.get("ssi", {}))
                 found[(n, p, method)] = est
     rows: list[DurationRow] = []
     for n, nv in zip(counts, passed):

@@ -30,6 +30,7 @@ from . import validate
 from .cache import cache_dir
 from .errors import ParameterError
 from .files import atomic_write, read_yaml
+from .montecarlo_study import KEEP_RECORDS, seed_record
 
 _PACKAGE = Path(__file__).resolve().parent
 _KEYS = ("params_file", "settings_file", "sensors_file", "seeds", "roughness_classes", "duration", "sensor",
@@ -86,7 +87,7 @@ def load_inspection(path: str | os.PathLike | None = None) -> Inspection:
     return Inspection(params_file=files["params_file"], settings_file=files["settings_file"],
                       sensors_file=files["sensors_file"], seeds=tuple(range(first, first + count)),
                       roughness_classes=tuple(classes), duration=dur, sensor=sen,
-                      keep_records=validate.choice("keep_records", d["keep_records"], ("none", "vehicle", "all")),
+                      keep_records=validate.choice("keep_records", d["keep_records"], KEEP_RECORDS),
                       source=w)
 
 
@@ -129,7 +130,6 @@ def analyse_seed(item: dict) -> dict:
         (per level, per channel), ``reference`` (frequencies and damping ratios).
     """
     from . import duration, modal, sensor_study, simulation, traffic
-    from .cache import cached_simulate
     from .montecarlo import single_blas_thread
     from .oma.rest_test import characterise_vehicle
     from .oma.settings import Settings
@@ -142,8 +142,7 @@ def analyse_seed(item: dict) -> dict:
         settings = Settings.from_dict(item["settings"])
         sensors = {n: Sensor.from_dict(n, {k: v for k, v in d.items() if k != "name"})
                    for n, d in item["sensors"].items()}
-        keep = item["keep_records"]
-        rec = simulation.simulate(params, progress=False) if keep == "none" else cached_simulate(params, channels=keep)
+        rec = seed_record(params, item["keep_records"])
         x, fs, xs = rec.vehicle_acc, float(rec.fs), rec.sensor_x
         labels = {"seed": item["seed"], "roughness_class": item["roughness_class"]}
         ref = reference_modes(params.bridge, xs, settings.n_reference_modes, sign_min_fraction=settings.sign_min_fraction)

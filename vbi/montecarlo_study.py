@@ -6,7 +6,8 @@ definitions and methods; :func:`cases` turns it into one :class:`SeedCase` per (
 :func:`seed_study` is the picklable task; :func:`run_study` fans it out.  Each seed is simulated
 and analysed in one pass; only the records of the first seeds, which chapters 7 and 9 analyse
 too, are kept in the simulation cache, and only their vehicle channels (``keep_records``: a
-whole record is ~52 MB, its vehicle channels ~17 MB, the per-seed rows ~30 kB).  The speed comes from linearity in the noise (:func:`seed_study`, Notes).
+whole record is ~52 MB, its vehicle channels ~17 MB, the per-seed rows ~30 kB).  The speed
+comes from linearity in the noise (:func:`seed_study`, Notes).
 """
 from __future__ import annotations
 
@@ -48,14 +49,22 @@ class SeedCase:
     keep_record: str = "none"
 
 
-def _record_of(case: SeedCase):
-    from . import parameters, simulation
+def seed_record(params, keep: str = "none", duration_s: float | None = None):
+    """The record of a parameter set as the ensemble chapters get it: simulated in memory
+    (``keep="none"``) or through :func:`vbi.cache.cached_simulate` keeping ``keep``
+    (:data:`KEEP_RECORDS`: ``"vehicle"`` channels or ``"all"``), so chapters asking for the
+    same draw share one simulation."""
+    from . import simulation
     from .cache import cached_simulate
-    params = parameters.Parameters.from_dict(case.params)
-    if case.keep_record != "none":
-        return cached_simulate(params, duration_s=case.duration_s, channels=case.keep_record)
-    kw = {} if case.duration_s is None else {"duration_s": case.duration_s}
+    if keep != "none":
+        return cached_simulate(params, duration_s=duration_s, channels=keep)
+    kw = {} if duration_s is None else {"duration_s": duration_s}
     return simulation.simulate(params, progress=False, **kw)
+
+
+def _record_of(case: SeedCase):
+    from . import parameters
+    return seed_record(parameters.Parameters.from_dict(case.params), case.keep_record, case.duration_s)
 
 
 def _unit_noise(seed: int, shape) -> np.ndarray:

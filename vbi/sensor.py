@@ -355,13 +355,12 @@ def measure_many(acc_m_s2: Any, fs_hz: float, sensors: Sequence[Sensor], *, seed
         _check_sensor(s)
     a = _samples(acc_m_s2)
     fs = float(fs_hz)
-    shared: list[tuple[Sensor, tuple]] = []        # (sensor without name and noise, (clean, unit noise, fs_out))
-    for s in sensors:
-        if sum(t.replace(name="", noise_density_ug_rthz=0.0) == s.replace(name="", noise_density_ug_rthz=0.0)
-               for t in sensors) < 2:
+    keys = [s.replace(name="", noise_density_ug_rthz=0.0) for s in sensors]   # the sensor but its noise
+    shared: list[tuple[Sensor, tuple]] = []        # (key, (clean, unit noise, fs_out))
+    for s, key in zip(sensors, keys):
+        if keys.count(key) < 2:
             yield measure(a, fs, s, seed=seed)
             continue
-        key = s.replace(name="", noise_density_ug_rthz=0.0)
         got = next((v for k, v in shared if k == key), None)
         if got is None:
             filt = _filter(fs_hz, s)
