@@ -1,8 +1,8 @@
 """Generalized-alpha time stepping of the coupled vehicle-bridge system (Eqs. 14-32).
 
 The compiled kernel: arrays only (the named tuples of :mod:`vbi.kernel_data`), no other vbi
-import; every compiled function sits here (numba's disk cache is invalidated per file), and
-``error_model="numpy"`` spares each division a zero test (none is zero): 7 % faster, same bits.
+import; every compiled function here (numba's disk cache is invalidated per file), with
+``error_model="numpy"`` (no zero test per division; none is zero): 7 % faster, same bits.
 
 Scheme (Chung & Hulbert 1993) for ``M a + C v + K d = F`` with time-varying matrices::
 
@@ -16,11 +16,11 @@ roughness are evaluated at ``t_a``.
 
 Each step solves for the new bridge accelerations with the constant part of the effective
 matrix (banded beam + parked vehicles), factored once by a twisted LU
-(:func:`vbi.kernel_data.band_factor`: each sweep is two independent chains the processor
-overlaps).  A vehicle on the bridge adds a rank-one block ``{N} {u}^T`` on one element's 4
-DOFs once its body DOF is condensed out; the Woodbury identity accounts for these with the
-precomputed inverse columns of the element's DOFs and an m x m system (m vehicles on the
-bridge).  Vehicles on the rigid roads are single-DOF systems, same scheme."""
+(:func:`vbi.kernel_data.band_factor`: each sweep is two independent chains, their unknowns
+in registers).  A vehicle on the bridge adds a rank-one block ``{N} {u}^T`` on one element's
+4 DOFs once its body DOF is condensed out; the Woodbury identity accounts for these with the
+element's precomputed inverse columns and an m x m system (m vehicles on the bridge).
+Vehicles on the rigid roads are single-DOF systems, same scheme."""
 from __future__ import annotations
 
 import numpy as np
@@ -38,19 +38,15 @@ def numerical_frequency(f_hz, dt_s: float, alpha_m: float = 0.5, alpha_f: float 
     ``a + w^2 d = 0``.  For ``alpha_m = alpha_f`` (gamma = 1/2, beta = 1/4) this is the
     trapezoidal rule's ``arctan(pi f dt) / (pi dt)``: periods lengthen by ~(2 pi f dt)^2 / 12.
     """
-    am, af = alpha_m, alpha_f
-    g = 0.5 - am + af
-    b = 0.25 * (1.0 - am + af) ** 2
-    out = []
+    am, af, out = alpha_m, alpha_f, []
+    g, b = 0.5 - am + af, 0.25 * (1.0 - am + af) ** 2
     for f in np.atleast_1d(np.asarray(f_hz, float)):
         w2 = (2 * np.pi * f) ** 2
         # rows: d1, v1, a1 in terms of (d0, v0, a0); a1 from the balance at the alpha-level
         s = (1 - am) + (1 - af) * b * dt_s ** 2 * w2
         a_row = -np.array([(w2), (1 - af) * dt_s * w2, am + (1 - af) * (0.5 - b) * dt_s ** 2 * w2]) / s
         A = np.array([[1.0, dt_s, (0.5 - b) * dt_s ** 2], [0.0, 1.0, (1 - g) * dt_s], [0.0, 0.0, 0.0]])
-        A[0] += b * dt_s ** 2 * a_row
-        A[1] += g * dt_s * a_row
-        A[2] = a_row
+        A += np.outer([b * dt_s ** 2, g * dt_s, 1.0], a_row)   # row 2 was zero: becomes a_row
         lam = np.linalg.eigvals(A)
         pair = lam[np.abs(lam.imag) > 1e-14]  # the physical pair; the third root is spurious
         out.append(np.abs(np.angle(pair)).max() / (2 * np.pi * dt_s) if pair.size else 0.0)
@@ -67,20 +63,21 @@ def band_solve_padded(F, middle_inverse, xp):
     F, middle_inverse : ndarray, shapes (n, 7) and (3, 3)
         The factors and the middle block's inverse that ``band_factor`` returned.
     xp : ndarray, shape (n + 6,)
-        The right-hand side at ``xp[3:3+n]`` with 3 zeros on each side (so the sweeps
-        need no bounds tests); overwritten by the solution.
+        The right-hand side at ``xp[3:3+n]``, 3 zeros on each side (no bounds tests); overwritten.
     """
-    n = F.shape[0]
-    m = (n - P) // 2
+    n, m = F.shape[0], (F.shape[0] - P) // 2
     nb = n - m - P            # m or m + 1 rows below the middle block
-    # forward, from both ends; the newest unknown enters last (shortest dependency chain)
+    # forward, from both ends; each chain's newest unknowns stay in registers, not reloaded
+    # from xp (store-to-load latency on the chain): xp[t..t+2], xp[i+4..i+6], padding first
+    t0 = t1 = t2 = b4 = b5 = b6 = 0.0
     for t in range(m):
         i = n - 1 - t
-        xp[P + t] = xp[P + t] - F[t, 0] * xp[t] - F[t, 1] * xp[t + 1] - F[t, 2] * xp[t + 2]
-        xp[P + i] = xp[P + i] - F[i, 6] * xp[i + 6] - F[i, 5] * xp[i + 5] - F[i, 4] * xp[i + 4]
+        t0, t1, t2 = t1, t2, xp[P + t] - F[t, 0] * t0 - F[t, 1] * t1 - F[t, 2] * t2
+        b6, b5, b4 = b5, b4, xp[P + i] - F[i, 6] * b6 - F[i, 5] * b5 - F[i, 4] * b4
+        xp[P + t], xp[P + i] = t2, b4
     if nb > m:
         i = n - 1 - m
-        xp[P + i] = xp[P + i] - F[i, 6] * xp[i + 6] - F[i, 5] * xp[i + 5] - F[i, 4] * xp[i + 4]
+        xp[P + i] = xp[P + i] - F[i, 6] * b6 - F[i, 5] * b5 - F[i, 4] * b4
     # the middle rows: the top side's multipliers left of the block, the bottom side's right
     y0 = xp[P + m] - F[m, 0] * xp[m] - F[m, 1] * xp[m + 1] - F[m, 2] * xp[m + 2] - F[m, 6] * xp[m + 6]
     y1 = (xp[P + m + 1] - F[m + 1, 0] * xp[m + 1] - F[m + 1, 1] * xp[m + 2] - F[m + 1, 5] * xp[m + 6]
@@ -90,14 +87,16 @@ def band_solve_padded(F, middle_inverse, xp):
     for r in range(P):
         xp[P + m + r] = middle_inverse[r, 0] * y0 + middle_inverse[r, 1] * y1 + middle_inverse[r, 2] * y2
     # backward, from the middle outwards
+    t4, t5, t6 = b0_, b1_, b2_ = xp[P + m], xp[P + m + 1], xp[P + m + 2]  # xp[i+4..i+6], xp[j..j+2]
     for t in range(m):
         i = m - 1 - t
-        xp[P + i] = xp[P + i] * F[i, P] - F[i, 6] * xp[i + 6] - F[i, 5] * xp[i + 5] - F[i, 4] * xp[i + 4]
-        i = m + P + t
-        xp[P + i] = xp[P + i] * F[i, P] - F[i, 0] * xp[i] - F[i, 1] * xp[i + 1] - F[i, 2] * xp[i + 2]
+        t6, t5, t4 = t5, t4, xp[P + i] * F[i, P] - F[i, 6] * t6 - F[i, 5] * t5 - F[i, 4] * t4
+        j = m + P + t
+        b0_, b1_, b2_ = b1_, b2_, xp[P + j] * F[j, P] - F[j, 0] * b0_ - F[j, 1] * b1_ - F[j, 2] * b2_
+        xp[P + i], xp[P + j] = t4, b2_
     if nb > m:
         i = m + P + m
-        xp[P + i] = xp[P + i] * F[i, P] - F[i, 0] * xp[i] - F[i, 1] * xp[i + 1] - F[i, 2] * xp[i + 2]
+        xp[P + i] = xp[P + i] * F[i, P] - F[i, 0] * b0_ - F[i, 1] * b1_ - F[i, 2] * b2_
 
 
 # ----------------------------------------------------------------------------- contact
