@@ -1,6 +1,6 @@
 # vbi-oma: the README's two commands are `make book` and `make test`.
 #
-#   make book    set up .venv (if needed) and build the Jupyter Book into book/_build/html
+#   make book    set up .venv (if needed), execute the chapters, build the Jupyter Book into book/_build/html
 #   make test    set up .venv (if needed), run pytest on tests/, then nbval on book/*.ipynb
 #   make execute re-execute notebooks in place, keeping outputs (NB=book/01_bridge_model.ipynb for one)
 #   make bench   python -m vbi bench
@@ -18,7 +18,7 @@ SHELL := /bin/bash
 MAKEFLAGS += --no-builtin-rules
 
 PYTHON ?= python3
-UV ?= uv
+UV ?= $(if $(wildcard $(VENV)/bin/uv),$(VENV)/bin/uv,uv)
 VENV ?= .venv
 VENV_PY := $(VENV)/bin/python
 STAMP := $(VENV)/.vbi-installed
@@ -51,7 +51,12 @@ setup: $(STAMP)
 $(STAMP): environment.lock pyproject.toml
 	test -x $(VENV_PY) || $(PYTHON) -m venv $(VENV)
 	@$(VENV_PY) -c 'import sys; v = "%d.%d" % sys.version_info[:2]; sys.exit(v != "3.11" and f"make: environment.lock is pinned for Python 3.11, $(VENV) has {v}: remove $(VENV), rerun with PYTHON=python3.11")'
-	$(PIP) install --progress-bar off --require-hashes -r environment.lock
+	@# uv (pinned and hashed in environment.lock) installs the lock in ~10 s, pip in ~2 min:
+	@# pip installs uv from its own lines of the lock, uv the rest; pip alone if that fails.
+	awk '/^uv==/{p=1; print; next} p && /^    /{print; next} {p=0}' environment.lock > $(VENV)/uv-requirement.txt
+	{ $(PIP) install --progress-bar off --require-hashes -r $(VENV)/uv-requirement.txt \
+	  && UV_LINK_MODE=copy $(VENV)/bin/uv pip install --python $(VENV_PY) --require-hashes -r environment.lock; } \
+	|| $(PIP) install --progress-bar off --require-hashes -r environment.lock
 	$(PIP) install --progress-bar off --no-deps --no-build-isolation -e .
 	@# the venv's python3 kernelspec: kernels over IPC sockets (vbi/notebook_kernel.py)
 	$(VENV_PY) -m vbi.notebook_kernel install
@@ -68,7 +73,10 @@ $(BOOK_SOURCES_STAMP): $(BOOK_INPUTS)
 # fails again) instead of being served from the environment; executed notebooks still come
 # from the jupyter cache.  -W: a failing cell (allow_errors: false) or a cell writing to
 # stderr (stderr_output: remove-warn) fails the build.
+# book/run_chapters.py first executes the chapters missing from the jupyter cache, the
+# single-core ones side by side (book/schedule.yml); the build then reads them from there.
 book: $(STAMP) $(BOOK_SOURCES_STAMP)
+	$(VENV_PY) book/run_chapters.py
 	$(VENV_PY) $(VENV)/bin/jupyter-book build --all --warningiserror --keep-going book/
 	@echo "book: open book/_build/html/index.html"
 
