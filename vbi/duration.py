@@ -46,7 +46,7 @@ from .oma.method_rows import mode_rows
 from .oma.montecarlo_stats import wilson_interval
 from .oma.noise import add_noise, check_noise_levels
 from .oma.settings import Settings
-from .oma.ssi import ssi_cov
+from .oma.ssi import decimate_prefixes, ssi_cov
 from .oma.study import ReferenceModes, match_modes
 from .oma.thresholds import shape_mac_threshold
 
@@ -141,6 +141,8 @@ def _estimate(f, ref_f, shape, ref_shape, zeta, ref_zeta) -> dict:
                 damping_error=float(zeta - ref_zeta) if ok and ref_zeta is not None else None)
 
 
+#: :func:`vbi.oma.ssi.ssi_cov`'s default decimation factor.
+_SSI_DECIMATION = inspect.signature(ssi_cov).parameters["decimation"].default
 #: :func:`vbi.oma.efdd.efdd`'s keyword defaults (the EFDD's own Welch settings among them).
 _EFDD_DEFAULTS = {k: v.default for k, v in inspect.signature(efdd).parameters.items()
                   if v.default is not inspect.Parameter.empty}
@@ -164,12 +166,21 @@ def _efdd_estimates(spectra, fs: float, xs: np.ndarray, fdd_hz: list, options: M
     return out
 
 
+def _decimated_prefixes(y: np.ndarray, counts, options: Mapping[str, Any]) -> list:
+    """Every prefix decimated for SSI-cov from one pass (:func:`vbi.oma.ssi.decimate_prefixes`);
+    Nones if the decimation is invalid (each ssi_cov call then reports it as it would)."""
+    try:
+        return decimate_prefixes(y, options.get("decimation", _SSI_DECIMATION), counts)
+    except ParameterError:
+        return [None] * len(counts)
+
+
 def _ssi_estimates(y: np.ndarray, fs: float, xs: np.ndarray, reference: ReferenceModes, tol: float,
-                   options: Mapping[str, Any]) -> list[tuple]:
+                   options: Mapping[str, Any], decimated: np.ndarray | None = None) -> list[tuple]:
     """``(f, shape, zeta)`` per reference mode by SSI-cov (``(None, None, None)``: none)."""
     none = (None, None, None)
     try:
-        res = ssi_cov(y, fs, sensor_x_m=xs, **options)
+        res = ssi_cov(y, fs, sensor_x_m=xs, decimated=decimated, **options)
     except ParameterError:  # prefix too short for the correlations
         return [none] * len(reference.frequencies_hz)
     idx = match_modes([m.frequency_hz for m in res.modes], reference.frequencies_hz, relative_tolerance=tol)
@@ -244,6 +255,7 @@ def identify_prefixes(x: Any, fs_hz: float, sensor_x_m: Any, *, durations_s: Any
         # EFDD reads the bells of peaks named within the matching tolerance of the reference modes
         top = 1.5 * (1.0 + tol) * max(reference.frequencies_hz)
         e_spectra = dict(zip(e_ok, prefix_fdd(y_all, fs_hz, e_ok, max_hz=top, **welch_e))) if "efdd" in ms else {}
+        decimated = dict(zip(counts, _decimated_prefixes(y_all, counts, opts.get("ssi", {})))) if "ssi" in ms else {}
         for n, F in zip(counts, spectra):
             ident = detect(F, sensor_x_m=xs, exclusion_bands_hz=bands, **settings.detection_options())
             named = mode_rows(ident, reference, noise_level=0.0, relative_tolerance=tol, min_mac=t_mac)
@@ -257,7 +269,7 @@ def identify_prefixes(x: Any, fs_hz: float, sensor_x_m: Any, *, durations_s: Any
                     est = _efdd_estimates(e_spectra.get(n), fs_hz, xs, fdd_hz, eo)
                 else:
                     est = _ssi_estimates(np.ascontiguousarray(y_all[:n]), fs_hz, xs, reference, tol,
-                                         opts.get("ssi", {}))
+                                         opts.get("ssi", {}), decimated.get(n))
                 found[(n, p, method)] = est
     rows: list[DurationRow] = []
     for n, nv in zip(counts, passed):

@@ -20,3 +20,19 @@ def test_local_floors_window_grows_with_the_line():
     # line 10 has the minimum of 3 lines: 7..13, median 10; line 1: 1..4 (DC excluded), median 2.5
     out = local_floors(s1, np.array([500, 10, 1]), relative_halfwidth=0.1, min_lines=3)
     assert out.tolist() == [500.0, 10.0, 2.5]
+
+
+def test_sliding_medians_equal_numpy_for_growing_windows_and_out_of_order_lines():
+    rng = np.random.default_rng(7)
+    s1 = rng.standard_exponential(4097) ** 2
+    s1[100:110] = s1[99]                                   # ties leave and enter the window
+    lines = np.unique(rng.integers(1, 4097, 900)).astype(np.int64)
+    half = np.maximum(np.ceil(0.25 * lines), 16).astype(np.int64)
+    expected = np.array([np.median(s1[max(1, k - h):min(s1.size, k + h + 1)]) for k, h in zip(lines, half)])
+    assert np.array_equal(window_medians(s1, lines, half), expected)
+    shuffled = rng.permutation(lines.size)                 # out of order: one median per window
+    assert np.array_equal(window_medians(s1, lines[shuffled], half[shuffled]), expected[shuffled])
+    gaps = lines[::60]                                      # windows that do not overlap
+    hg = np.full(gaps.size, 3, dtype=np.int64)
+    assert np.array_equal(window_medians(s1, gaps, hg),
+                          [np.median(s1[max(1, k - 3):min(s1.size, k + 4)]) for k in gaps])

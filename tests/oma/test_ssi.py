@@ -55,6 +55,25 @@ def test_exact_correlations_give_the_exact_poles():
         assert max(mac(p, r) for r in ref) > 1 - 1e-9
 
 
+def test_prefixes_decimated_from_one_pass_equal_their_own_decimation_bit_for_bit():
+    y = np.random.default_rng(4).standard_normal((30001, 3))
+    counts = [2, 150, 201, 5003, 12345, 29999, 30001]
+    for q in (1, 2, 5):
+        for n, yd in zip(counts, ssi.decimate_prefixes(y, q, counts)):
+            assert np.array_equal(yd, ssi.decimate(y[:n], q)), (q, n)
+    with pytest.raises(ParameterError, match="prefix length"):
+        ssi.decimate_prefixes(y, 5, [1])
+
+
+def test_a_given_decimation_gives_the_same_result_and_must_fit(brief_record):
+    y, fs = brief_record, 500.0
+    a = ssi.ssi_cov(y, fs, decimation=5, block_rows=20, max_order=40)
+    b = ssi.ssi_cov(y, fs, decimation=5, block_rows=20, max_order=40, decimated=ssi.decimate(y, 5))
+    assert a.to_dict(include_diagram=True) == b.to_dict(include_diagram=True)
+    with pytest.raises(ParameterError, match="decimated: shape"):
+        ssi.ssi_cov(y, fs, decimation=5, block_rows=20, max_order=40, decimated=ssi.decimate(y, 4))
+
+
 def test_block_toeplitz_layout():
     R = np.arange(7 * 2 * 2, dtype=float).reshape(7, 2, 2)
     T = ssi.block_toeplitz(R, 3)                     # blocks R_{3 + r - c}

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
 import numpy as np
+from numba import njit
 
 from .. import validate
 from ..csvio import csv_text, json_text
@@ -367,8 +368,9 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(floor > 0, s1[cand] / np.where(floor > 0, floor, 1.0), np.inf)
     prominent = ratio > r
-    mode_half = [_half_power_run(s1, c, fl) if ok else (c, c) for c, fl, ok in zip(cand, floor, prominent)]
-    half = [_half_power_run(s1, c, 0.0) if ok else (c, c) for c, ok in zip(cand, prominent)]
+    s1c = np.ascontiguousarray(s1, dtype=np.float64)
+    mode_half = _half_power_runs(s1c, cand, floor, prominent).tolist()
+    half = _half_power_runs(s1c, cand, np.zeros(len(cand)), prominent).tolist()
     lag = np.array([min(lag_w, max(1, min(c - lo, hi - c))) if ok else lag_w
                     for c, (lo, hi), ok in zip(cand, mode_half, prominent)], dtype=np.int64)
     if m > 1:
@@ -382,15 +384,17 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
 
     status = np.where(ratio <= r, "not_prominent", np.where(coh <= t_c, "not_coherent", "pass")).astype(object)
     merged_into = [None] * len(cand)
-    accepted: list[int] = []
     root: dict[int, int] = {}                       # processed candidate -> the accepted peak it belongs to
     passing = np.flatnonzero(status == "pass")
     up = u1[cand[passing]]
-    vm = dict(zip(passing, np.abs(up.conj() @ up.T) ** 2))          # MAC of unit vectors, row per candidate
-    col = {int(c): n for n, c in enumerate(passing)}
-    for i in sorted(passing, key=lambda i: -s1[cand[i]]):
-        ki = cand[i]
-        j = next((j for j in root if _same_mode(i, j, j in accepted, cand, lag, half, s1, u1, vm[i][col[j]] >= t_v,
+    # singular vectors that agree (MAC of unit vectors >= t_v), as plain lists: this loop runs
+    # over every pair of passing candidates
+    agree = dict(zip(passing.tolist(), (np.abs(up.conj() @ up.T) ** 2 >= t_v).tolist()))
+    col = {c: n for n, c in enumerate(passing.tolist())}
+    cand_l, lag_l, taken = cand.tolist(), lag.tolist(), set()   # taken: the accepted peaks
+    for i in sorted(passing.tolist(), key=lambda i: -s1[cand_l[i]]):
+        ki = cand_l[i]
+        j = next((j for j in root if _same_mode(i, j, j in taken, cand_l, lag_l, half, s1, u1, agree[i][col[j]],
                                                 t_v, rel)), None)
         if j is not None:
             root[i] = root[j]
@@ -398,7 +402,7 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
             merged_into[i] = float(f[cand[root[j]]])
         else:
             root[i] = i
-            accepted.append(i)
+            taken.add(i)
             status[i] = "vehicle" if any(lo <= f[ki] <= hi for lo, hi in bands) else "detected"
 
     # ~1000 candidates per record: plain Python numbers first (tolist), not numpy scalars one by one
@@ -421,16 +425,22 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
         candidates=peaks, fdd=result, shape_mac_threshold=t_s)
 
 
-def _half_power_run(s1: np.ndarray, k: int, floor: float) -> tuple[int, int]:
-    """First and last line of the contiguous run around ``k`` where the excess over the local
-    floor is at least half the peak's, ``s1 - floor >= (s1[k] - floor) / 2`` (lines >= 1)."""
-    h = floor + 0.5 * (s1[k] - floor)
-    lo = hi = int(k)
-    while lo > 1 and s1[lo - 1] >= h:
-        lo -= 1
-    while hi < len(s1) - 1 and s1[hi + 1] >= h:
-        hi += 1
-    return lo, hi
+@njit(cache=True, nogil=True)
+def _half_power_runs(s1: np.ndarray, lines: np.ndarray, floors: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Per line ``k`` (where ``ok``; ``(k, k)`` elsewhere): first and last line of the contiguous
+    run around ``k`` where the excess over the local floor is at least half the peak's,
+    ``s1 - floor >= (s1[k] - floor) / 2`` (lines >= 1); shape (len(lines), 2)."""
+    out = np.empty((lines.shape[0], 2), np.int64)
+    for i in range(lines.shape[0]):
+        lo = hi = lines[i]
+        if ok[i]:
+            h = floors[i] + 0.5 * (s1[lo] - floors[i])
+            while lo > 1 and s1[lo - 1] >= h:
+                lo -= 1
+            while hi < s1.shape[0] - 1 and s1[hi + 1] >= h:
+                hi += 1
+        out[i, 0], out[i, 1] = lo, hi
+    return out
 
 
 def _same_mode(i: int, j: int, j_accepted: bool, cand, lag, half, s1, u1, agree: bool, t_v: float,

@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import validate
 from ..errors import ParameterError
+from .hermitian import eigh_stack
 
 #: Segment detrending of the Welch estimate: mean removed, or nothing.
 DETRENDS = ("constant", "none")
@@ -400,11 +401,12 @@ def decompose(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Notes
     -----
-    For a Hermitian matrix the SVD is the eigen-decomposition with the eigenvalues' moduli
-    (``numpy.linalg.eigh``: about a third of the time of ``numpy.linalg.svd`` on 3 x 3 stacks);
-    the vectors equal the SVD's up to a unit phase factor, which no use of them depends on.
+    For a Hermitian matrix the SVD is the eigen-decomposition with the eigenvalues' moduli,
+    here by the compiled Jacobi sweeps of :func:`vbi.oma.hermitian.eigh_stack` (a third of the
+    time of ``numpy.linalg.eigh``, a ninth of ``numpy.linalg.svd``, on 3 x 3 stacks); the
+    vectors equal the SVD's up to a unit phase factor, which no use of them depends on.
     """
-    lam, vec = np.linalg.eigh(G)
+    lam, vec = eigh_stack(G)
     a = np.abs(lam)
     order = np.argsort(-a, axis=1, kind="stable")
     s = np.take_along_axis(a, order, axis=1)

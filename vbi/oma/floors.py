@@ -4,9 +4,14 @@ The detection rule (:mod:`vbi.oma.detection`) compares each candidate peak of ``
 median of ``s1`` in a window around it, ``+-max(rel * line, min_lines)`` lines wide (a window
 that widens with frequency, like a mode's half-power band).  A record has ~1000 candidate lines;
 numpy's per-call overhead of ``np.median`` (~40 us) made this a tenth of a Monte Carlo run, so
-the loop is compiled with numba.  numba's ``np.median`` is numpy's (the mean of the two middle
-values of an even window), so the floors are bit-identical to the plain loop
-(:func:`window_medians_py`, kept as the reference the tests compare with).
+the loop is compiled with numba.  The candidates come in increasing order and both ends of
+their windows never move back, so the compiled loop slides one window along: a Fenwick tree
+over the ranks of ``s1``'s values counts the lines inside, each line entering or leaving is one
+O(log n) update and the middle values are found by descending the tree, instead of selecting
+each median afresh from up to 2000 lines (18 ms -> below 1 ms per spectrum).  The median is
+numpy's (the middle value, or the mean of the two middle values of an even window), so the
+floors are bit-identical to the plain loop (:func:`window_medians_py`, kept as the reference
+the tests compare with); lines out of order fall back to numba's ``np.median`` per window.
 """
 from __future__ import annotations
 
@@ -48,5 +53,62 @@ def window_medians_py(s1: np.ndarray, lines: np.ndarray, half: np.ndarray) -> np
     return out
 
 
-#: :func:`window_medians_py` compiled (the same arithmetic, bit-identical results).
-window_medians = njit(cache=True, nogil=True)(window_medians_py)
+_median_per_window = njit(cache=True, nogil=True)(window_medians_py)
+
+
+@njit(cache=True, nogil=True)
+def _kth(tree, top, k):
+    """Smallest rank ``r`` whose prefix count in the Fenwick tree exceeds ``k`` (0-based)."""
+    pos, step = 0, top
+    while step > 0:
+        nxt = pos + step
+        if nxt < tree.shape[0] and tree[nxt] <= k:
+            pos = nxt
+            k -= tree[nxt]
+        step >>= 1
+    return pos                      # tree index pos + 1 = rank pos
+
+
+@njit(cache=True, nogil=True)
+def _add(tree, rank, d):
+    i = rank + 1
+    while i < tree.shape[0]:
+        tree[i] += d
+        i += i & -i
+
+
+@njit(cache=True, nogil=True)
+def window_medians(s1, lines, half):
+    """:func:`window_medians_py`, compiled, over one sliding window (module docstring)."""
+    nf, nl = s1.shape[0], lines.shape[0]
+    out = np.empty(nl)
+    lo_prev = hi_prev = 0
+    for i in range(nl):
+        lo, hi = max(1, lines[i] - half[i]), min(nf, lines[i] + half[i] + 1)
+        if lo < lo_prev or hi < hi_prev:
+            return _median_per_window(s1, lines, half)
+        lo_prev, hi_prev = lo, hi
+    # the window as a Fenwick tree over the ranks of s1's values: insert, remove and the
+    # k-th smallest in O(log n) each
+    order = np.argsort(s1)
+    rank = np.empty(nf, np.int64)
+    rank[order] = np.arange(nf)
+    tree = np.zeros(nf + 1, np.int64)
+    top = 1
+    while top * 2 <= nf:
+        top *= 2
+    n = a = b = 0                   # the window holds lines a .. b-1
+    for i in range(nl):
+        lo, hi = max(1, lines[i] - half[i]), min(nf, lines[i] + half[i] + 1)
+        for k in range(a, min(lo, b)):      # lines leaving (all of them if no overlap)
+            _add(tree, rank[k], -1)
+        for k in range(max(lo, b), hi):
+            _add(tree, rank[k], 1)
+        n = hi - lo
+        a, b = lo, hi
+        h = n >> 1
+        if n & 1 == 0:
+            out[i] = (s1[order[_kth(tree, top, h - 1)]] + s1[order[_kth(tree, top, h)]]) / 2
+        else:
+            out[i] = s1[order[_kth(tree, top, h)]]
+    return out

@@ -94,6 +94,44 @@ def decimate(y: Any, factor: int) -> np.ndarray:
     return scipy.signal.resample_poly(a, 1, q, axis=0, window=h)
 
 
+def decimate_prefixes(y: Any, factor: int, counts: Sequence[int]) -> list[np.ndarray]:
+    """:func:`decimate` of every prefix ``y[:n]``, ``n`` in ``counts``, bit for bit, from one pass.
+
+    Away from its end a prefix's decimated samples are the whole record's (the same taps over
+    the same samples); only the last ones, whose filter reaches past ``n`` into the zeros of
+    the prefix's edge, are decimated again from the prefix's last ``2 x 20 q + q`` samples or
+    so (a start aligned on ``q``, its own first outputs discarded).
+
+    Parameters
+    ----------
+    y : array_like, shape (samples, channels)
+    factor : int
+        ``q`` (:func:`decimate`).
+    counts : sequence of int
+        Prefix lengths, samples (each ``2 .. samples``).
+
+    Returns
+    -------
+    list of ndarray
+        ``decimate(y[:n], q)`` for each ``n``.
+    """
+    a = _record(y)
+    q = _int("decimation", factor, 1)
+    ns = [_int("prefix length", n, 2, a.shape[0]) for n in counts]
+    if q == 1:
+        return [a[:n] for n in ns]
+    full, half = decimate(a, q), 20 * q            # the filter reaches half = (taps - 1) / 2 samples
+    out = []
+    for n in ns:
+        s = max(0, q * ((n - 2 * half - q) // q))
+        j0 = 0 if s == 0 else s // q + -(-half // q)   # the first output the segment gets right
+        y_n = np.empty((-(-n // q), a.shape[1]))
+        y_n[:j0] = full[:j0]
+        y_n[j0:] = decimate(a[s:n], q)[j0 - s // q:]
+        out.append(y_n)
+    return out
+
+
 def correlations(y: Any, max_lag: int) -> np.ndarray:
     """Unbiased output correlations ``R[k] = E[y_{t+k} y_t^T]``, ``k = 0..max_lag``.
 
@@ -247,7 +285,8 @@ class SsiResult(ModeArrays):
 def ssi_cov(y: Any, fs_hz: float, *, decimation: int = 5, block_rows: int = 40, min_order: int = 2,
             max_order: int = 80, order_step: int = 2, frequency_tol: float = 0.01, damping_tol: float = 0.05,
             mac_min: float = 0.98, max_damping: float = 0.2, band_hz: tuple[float | None, float | None] = (None, None),
-            cluster_distance: float = 0.02, min_cluster_fraction: float = 0.4, sensor_x_m: Any = None) -> SsiResult:
+            cluster_distance: float = 0.02, min_cluster_fraction: float = 0.4, sensor_x_m: Any = None,
+            decimated: np.ndarray | None = None) -> SsiResult:
     """SSI-cov of a multichannel record: correlations, Toeplitz, models, diagram, modes.
 
     Parameters
@@ -272,6 +311,8 @@ def ssi_cov(y: Any, fs_hz: float, *, decimation: int = 5, block_rows: int = 40, 
         Clustering of the stable poles (:func:`select_modes`).
     sensor_x_m : array_like, optional
         Sensor positions, m (sign convention of the real shapes).
+    decimated : ndarray, optional
+        ``decimate(y, decimation)`` if already at hand (e.g. :func:`decimate_prefixes`).
 
     Returns
     -------
@@ -309,7 +350,12 @@ def ssi_cov(y: Any, fs_hz: float, *, decimation: int = 5, block_rows: int = 40, 
             f"block_rows = {i}: needs correlations up to lag 2 x block_rows - 1 = {lags}, and the record "
             f"({n_dec} samples at {fs / q:g} Hz after decimation by {q}) must be at least "
             f"{MIN_SAMPLES_PER_LAG} times as long; {allowed}")
-    yd = decimate(a, q)
+    if decimated is None:
+        yd = decimate(a, q)
+    elif np.shape(decimated) != (n_dec, m):
+        raise ParameterError(f"decimated: shape {np.shape(decimated)}, must be {(n_dec, m)} (y decimated by {q})")
+    else:
+        yd = decimated
     dt = q / fs
     nyq = 0.5 / dt
     lo = 0.0 if band_hz[0] is None else float(band_hz[0])
