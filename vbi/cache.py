@@ -108,8 +108,25 @@ def content_digest(obj: Any) -> str | None:
     return h.hexdigest()
 
 
+_IMPORTS: dict[tuple, frozenset] = {}   # (path, mtime_ns, size) -> its vbi imports
+
+
 def _imported_vbi_modules(path: Path) -> set[str]:
-    """Names of the vbi modules ``path`` imports (static: ``from .x import``, ``import vbi.x``)."""
+    """Names of the vbi modules ``path`` imports (static: ``from .x import``, ``import vbi.x``).
+
+    Remembered per file version (path, modification time, size): parsing the package took
+    0.3 s of every :func:`cached_simulate` call."""
+    try:
+        st = path.stat()
+    except OSError:
+        return set()
+    version = (str(path), st.st_mtime_ns, st.st_size)
+    if version not in _IMPORTS:
+        _IMPORTS[version] = frozenset(_parse_imports(path))
+    return set(_IMPORTS[version])
+
+
+def _parse_imports(path: Path) -> set[str]:
     try:
         tree = ast.parse(path.read_bytes(), filename=str(path))
     except (OSError, SyntaxError):
