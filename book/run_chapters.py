@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import multiprocessing
-import os
 import sys
 import time
 from pathlib import Path
@@ -89,11 +88,12 @@ def run(book: Path = HERE, schedule: Path | None = None, cache_dir: Path | None 
     from jupyter_cache import get_cache
     from jupyter_cache.base import CacheBundleIn
     from jupyter_cache.cache.db import NbProjectRecord
+    from vbi.montecarlo import usable_cores
 
     phases = load_schedule(schedule or book / "schedule.yml", book)
     default_cache, timeout, allow_errors = _book_execution_config(book)
     cache = get_cache(str(cache_dir or default_cache))
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    cores = usable_cores()
     failed, t_all = [], time.perf_counter()
     for jobs, paths in phases:
         todo = []
@@ -127,8 +127,8 @@ def run(book: Path = HERE, schedule: Path | None = None, cache_dir: Path | None 
                                                           data={"execution_seconds": seconds}),
                                             check_validity=False, overwrite=True)
                 print(f"run_chapters: {p.stem} executed in {seconds:.1f} s", flush=True)
-    print(f"run_chapters: done in {time.perf_counter() - t_all:.0f} s" + (f"; failed: {', '.join(failed)}" if failed else ""),
-          flush=True)
+    tail = f"; failed: {', '.join(failed)}" if failed else ""
+    print(f"run_chapters: done in {time.perf_counter() - t_all:.0f} s{tail}", flush=True)
     return 1 if failed else 0
 
 

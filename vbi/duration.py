@@ -141,11 +141,15 @@ def _estimate(f, ref_f, shape, ref_shape, zeta, ref_zeta) -> dict:
                 damping_error=float(zeta - ref_zeta) if ok and ref_zeta is not None else None)
 
 
-#: :func:`vbi.oma.ssi.ssi_cov`'s default decimation factor.
-_SSI_DECIMATION = inspect.signature(ssi_cov).parameters["decimation"].default
+def _keyword_defaults(fn) -> dict:
+    return {k: v.default for k, v in inspect.signature(fn).parameters.items()
+            if v.default is not inspect.Parameter.empty}
+
+
 #: :func:`vbi.oma.efdd.efdd`'s keyword defaults (the EFDD's own Welch settings among them).
-_EFDD_DEFAULTS = {k: v.default for k, v in inspect.signature(efdd).parameters.items()
-                  if v.default is not inspect.Parameter.empty}
+_EFDD_DEFAULTS = _keyword_defaults(efdd)
+#: :func:`vbi.oma.ssi.ssi_cov`'s default decimation factor.
+_SSI_DECIMATION = _keyword_defaults(ssi_cov)["decimation"]
 
 
 def _efdd_estimates(spectra, fs: float, xs: np.ndarray, fdd_hz: list, options: Mapping[str, Any]) -> list[tuple]:

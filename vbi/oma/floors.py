@@ -82,12 +82,9 @@ def window_medians(s1, lines, half):
     """:func:`window_medians_py`, compiled, over one sliding window (module docstring)."""
     nf, nl = s1.shape[0], lines.shape[0]
     out = np.empty(nl)
-    lo_prev = hi_prev = 0
-    for i in range(nl):
-        lo, hi = max(1, lines[i] - half[i]), min(nf, lines[i] + half[i] + 1)
-        if lo < lo_prev or hi < hi_prev:
-            return _median_per_window(s1, lines, half)
-        lo_prev, hi_prev = lo, hi
+    los, his = np.maximum(1, lines - half), np.minimum(nf, lines + half + 1)
+    if nl > 1 and (np.any(los[1:] < los[:-1]) or np.any(his[1:] < his[:-1])):
+        return _median_per_window(s1, lines, half)
     # the window as a Fenwick tree over the ranks of s1's values: insert, remove and the
     # k-th smallest in O(log n) each
     order = np.argsort(s1)
@@ -99,7 +96,7 @@ def window_medians(s1, lines, half):
         top *= 2
     n = a = b = 0                   # the window holds lines a .. b-1
     for i in range(nl):
-        lo, hi = max(1, lines[i] - half[i]), min(nf, lines[i] + half[i] + 1)
+        lo, hi = los[i], his[i]
         for k in range(a, min(lo, b)):      # lines leaving (all of them if no overlap)
             _add(tree, rank[k], -1)
         for k in range(max(lo, b), hi):

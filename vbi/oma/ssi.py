@@ -56,6 +56,7 @@ from ._results import ModeArrays, csv_table, json_text
 from .stabilisation import SelectedMode, StabilisationDiagram, select_modes, stabilisation_diagram
 
 MIN_SAMPLES_PER_LAG = 10  # the record (after decimation) must be >= 10 x the largest lag
+FIR_HALF_TAPS_PER_Q = 20  # the decimation filter has 2 x 20 q + 1 taps (step 1)
 
 
 # ============================================================================ checks
@@ -90,7 +91,7 @@ def decimate(y: Any, factor: int) -> np.ndarray:
     q = _int("decimation", factor, 1)
     if q == 1:
         return a
-    h = scipy.signal.firwin(2 * 20 * q + 1, 0.8 / q, window="hamming")
+    h = scipy.signal.firwin(2 * FIR_HALF_TAPS_PER_Q * q + 1, 0.8 / q, window="hamming")
     return scipy.signal.resample_poly(a, 1, q, axis=0, window=h)
 
 
@@ -120,7 +121,7 @@ def decimate_prefixes(y: Any, factor: int, counts: Sequence[int]) -> list[np.nda
     ns = [_int("prefix length", n, 2, a.shape[0]) for n in counts]
     if q == 1:
         return [a[:n] for n in ns]
-    full, half = decimate(a, q), 20 * q            # the filter reaches half = (taps - 1) / 2 samples
+    full, half = decimate(a, q), FIR_HALF_TAPS_PER_Q * q   # the filter reaches half samples each way
     out = []
     for n in ns:
         s = max(0, q * ((n - 2 * half - q) // q))
