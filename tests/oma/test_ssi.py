@@ -55,6 +55,17 @@ def test_exact_correlations_give_the_exact_poles():
         assert max(mac(p, r) for r in ref) > 1 - 1e-9
 
 
+def test_decimation_is_scipys_polyphase_resampling_bit_for_bit():
+    import scipy.signal
+    rng = np.random.default_rng(7)
+    for q in (2, 3, 5, 7):
+        h = scipy.signal.firwin(2 * ssi.FIR_HALF_TAPS_PER_Q * q + 1, 0.8 / q, window="hamming")
+        for n in (2, q, q + 1, 2 * ssi.FIR_HALF_TAPS_PER_Q * q + 3, 4096 * q + 17, 3 * 4096 * q):
+            y = rng.standard_normal((n, 3)) * 10.0 ** rng.uniform(-3, 3, 3)
+            ref = scipy.signal.resample_poly(y, 1, q, axis=0, window=h)
+            assert np.array_equal(ssi.decimate(y, q), ref), (q, n)
+
+
 def test_prefixes_decimated_from_one_pass_equal_their_own_decimation_bit_for_bit():
     y = np.random.default_rng(4).standard_normal((30001, 3))
     counts = [2, 150, 201, 5003, 12345, 29999, 30001]
