@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from vbi.oma.hermitian import eigh_stack
+from vbi.oma.hermitian import cross_sums, eigh_stack
 
 
 def _psd(rng, lines, m, scales):
@@ -44,3 +44,22 @@ def test_bad_input():
     G[1, 0, 1] = G[1, 1, 0] = np.nan
     with pytest.raises(ArithmeticError, match="did not converge"):
         eigh_stack(G)
+
+
+def test_cross_sums_are_the_segment_sums_exactly_hermitian():
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((4, 9, 37)) + 1j * rng.standard_normal((4, 9, 37))
+    ref = np.einsum("ikf,jkf->fij", X, X.conj())
+    G = cross_sums(X)
+    np.testing.assert_allclose(G, ref, rtol=1e-13, atol=1e-13)
+    assert np.array_equal(G, G.conj().transpose(0, 2, 1))                     # Hermitian to the bit
+    assert np.all(np.diagonal(G, axis1=1, axis2=2).imag == 0.0)
+    part = cross_sums(X, 2, 7, 20)                                            # segments 2..6, 20 lines
+    np.testing.assert_allclose(part, np.einsum("ikf,jkf->fij", X[:, 2:7, :20], X[:, 2:7, :20].conj()),
+                               rtol=1e-13, atol=1e-13)
+    # blocks add up to the whole, and strided input (every other line) is accepted
+    np.testing.assert_allclose(cross_sums(X, 0, 4) + cross_sums(X, 4, 9), G, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(cross_sums(X[:, :, ::2]), ref[::2], rtol=1e-13, atol=1e-13)
+    assert cross_sums(X, 3, 3).shape == (37, 4, 4) and not cross_sums(X, 3, 3).any()
+    with pytest.raises(ValueError, match=r"must be \(channels, segments, lines\)"):
+        cross_sums(X[0])

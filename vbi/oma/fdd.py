@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import validate
 from ..errors import ParameterError
-from .hermitian import eigh_stack
+from .hermitian import cross_sums, eigh_stack
 
 #: Segment detrending of the Welch estimate: mean removed, or nothing.
 DETRENDS = ("constant", "none")
@@ -192,7 +192,7 @@ def _spectra(x: np.ndarray, fs_hz: float, resolution_hz: float, window: str, ove
 
 def _cross(X: np.ndarray, w: np.ndarray, fs_hz: float, nperseg: int, K: int) -> np.ndarray:
     """One-sided density ``G[f, i, j] = mean_k X_i X_j^*`` scaled like scipy.signal.csd."""
-    return _scaled(np.einsum("ikf,jkf->fij", X, X.conj(), optimize=True), w, fs_hz, nperseg, K)
+    return _scaled(cross_sums(X), w, fs_hz, nperseg, K)
 
 
 def _scaled(G: np.ndarray, w: np.ndarray, fs_hz: float, nperseg: int, K: int) -> np.ndarray:
@@ -235,7 +235,7 @@ def psd_matrix(x: Any, fs_hz: float, *, resolution_hz: float = 0.06, window: str
     -----
     ``G(f) = E[X(f) X(f)^H]``: the signal is cut once into overlapping segments (stride
     tricks), each is windowed and ``rfft``-ed, and the cross products of all segments are
-    summed with one ``einsum``.  ``G[k, i, j]`` equals
+    summed by :func:`vbi.oma.hermitian.cross_sums` (compiled).  ``G[k, i, j]`` equals
     ``scipy.signal.csd(x[:, j], x[:, i], ...)[1][k]`` with the same settings.
     """
     fs_hz = validate.positive("fs_hz", fs_hz)
@@ -371,8 +371,7 @@ def prefix_fdd(x: Any, fs_hz: float, counts: Sequence[int], *, resolution_hz: fl
     top = len(f) if max_hz is None else min(len(f), int(np.searchsorted(f, float(max_hz))) + 1)
     sums, acc, k0 = {}, None, 0
     for k in Ks:                                   # cumulative sums over segment blocks
-        Xb = X[:, k0:k, :top]
-        part = np.einsum("ikf,jkf->fij", Xb, Xb.conj(), optimize=True)
+        part = cross_sums(X, k0, k, top)
         acc = part if acc is None else acc + part
         sums[k], k0 = acc, k
     out = []
