@@ -13,14 +13,13 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
 import numpy as np
-from numba import njit
 
 from .. import validate
 from ..csvio import csv_text, json_text
 from ..errors import ParameterError
 from ..files import atomic_write
 from .fdd import FddResult, coherence_lag, fdd, mac, normalise_shape, sensor_positions, window_samples
-from .floors import local_floors
+from .floors import half_power_runs, local_floors
 from .settings import Settings
 from .thresholds import coherence_threshold, shape_mac_threshold, vector_mac_threshold
 
@@ -105,6 +104,17 @@ class Peak:
         d["shape"] = list(self.shape)
         d["half_power_hz"] = list(self.half_power_hz)
         return d
+
+
+_PEAK_FIELDS = tuple(f.name for f in dataclasses.fields(Peak))
+
+
+def _peak(values: tuple) -> Peak:
+    """A Peak from its field values in order, without the frozen ``__init__``'s per-field
+    ``object.__setattr__`` (7 -> 1 us; ~1000 candidates per spectrum)."""
+    p = object.__new__(Peak)
+    p.__dict__.update(zip(_PEAK_FIELDS, values))
+    return p
 
 
 @dataclass(frozen=True)
@@ -369,8 +379,8 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
         ratio = np.where(floor > 0, s1[cand] / np.where(floor > 0, floor, 1.0), np.inf)
     prominent = ratio > r
     s1c = np.ascontiguousarray(s1, dtype=np.float64)
-    mode_half = _half_power_runs(s1c, cand, floor, prominent).tolist()
-    half = _half_power_runs(s1c, cand, np.zeros(len(cand)), prominent).tolist()
+    mode_half = half_power_runs(s1c, cand, floor, prominent).tolist()
+    half = half_power_runs(s1c, cand, np.zeros(len(cand)), prominent).tolist()
     lag = np.array([min(lag_w, max(1, min(c - lo, hi - c))) if ok else lag_w
                     for c, (lo, hi), ok in zip(cand, mode_half, prominent)], dtype=np.int64)
     if m > 1:
@@ -408,9 +418,7 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
     # ~1000 candidates per record: plain Python numbers first (tolist), not numpy scalars one by one
     hp = np.array(mode_half, dtype=np.int64).reshape(-1, 2)
     peaks = tuple(
-        Peak(frequency_hz=fc, line=c, status=str(st), singular_value=sc, floor=fl, prominence_ratio=ra,
-             coherence_mac=co, mac_left=a, mac_right=b, shape=tuple(sh), merged_into_hz=mi,
-             coherence_lag_lines=lg, coherence_threshold=tc, half_power_hz=(h0, h1))
+        _peak((fc, c, str(st), sc, fl, ra, co, a, b, tuple(sh), mi, lg, tc, (h0, h1)))
         for fc, c, st, sc, fl, ra, co, a, b, sh, mi, lg, tc, h0, h1 in zip(
             f[cand].tolist(), cand.tolist(), status, s1[cand].tolist(), floor.tolist(), ratio.tolist(),
             coh.tolist(), np.asarray(ml, float).tolist(), np.asarray(mr, float).tolist(),
@@ -423,24 +431,6 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
         coherence_threshold=coherence_threshold(m, int(lag_w), alpha, result.window),
         coherence_lag_lines=int(lag_w), sensor_x_m=tuple(float(v) for v in x), exclusion_bands_hz=tuple(bands),
         candidates=peaks, fdd=result, shape_mac_threshold=t_s)
-
-
-@njit(cache=True, nogil=True)
-def _half_power_runs(s1: np.ndarray, lines: np.ndarray, floors: np.ndarray, ok: np.ndarray) -> np.ndarray:
-    """Per line ``k`` (where ``ok``; ``(k, k)`` elsewhere): first and last line of the contiguous
-    run around ``k`` where the excess over the local floor is at least half the peak's,
-    ``s1 - floor >= (s1[k] - floor) / 2`` (lines >= 1); shape (len(lines), 2)."""
-    out = np.empty((lines.shape[0], 2), np.int64)
-    for i in range(lines.shape[0]):
-        lo = hi = lines[i]
-        if ok[i]:
-            h = floors[i] + 0.5 * (s1[lo] - floors[i])
-            while lo > 1 and s1[lo - 1] >= h:
-                lo -= 1
-            while hi < s1.shape[0] - 1 and s1[hi + 1] >= h:
-                hi += 1
-        out[i, 0], out[i, 1] = lo, hi
-    return out
 
 
 def _same_mode(i: int, j: int, j_accepted: bool, cand, lag, half, s1, u1, agree: bool, t_v: float,

@@ -52,6 +52,7 @@ Section 4.3.  Bendat & Piersol (2010), Random Data, Section 11.6 (lag windows).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field
 from typing import Any, Sequence
@@ -128,6 +129,15 @@ def sdof_correlation(s1: np.ndarray, bell: tuple[int, int], nperseg: int) -> np.
     spec[lo:hi + 1] = np.asarray(s1, float)[lo:hi + 1]
     r = scipy.fft.irfft(spec, n=nperseg)
     return r / r[0]
+
+
+@functools.lru_cache(maxsize=8)
+def _lags(window: str, n: int) -> tuple[np.ndarray, int]:
+    """The lag window of a named window and its usable lags (two FFTs of 2n samples: done once
+    per window and length, not once per mode)."""
+    rw = lag_window(window, n)
+    rw.flags.writeable = False
+    return rw, max_lag(rw)
 
 
 @dataclass(frozen=True)
@@ -211,8 +221,12 @@ def efdd_mode(frequency_hz: Any, s1: Any, u1: Any, peak_line: int, *, nperseg: i
     df = f[1] - f[0]
     fs = n * df
     bell = sdof_bell(s1, u1, k0, mac_threshold=mt, min_level=ml)
-    rw = lag_window(window, n)
-    r = sdof_correlation(s1, bell, n)[:max_lag(rw) + 1]
+    if isinstance(window, str):
+        rw, usable = _lags(window, n)
+    else:
+        rw = lag_window(window, n)
+        usable = max_lag(rw)
+    r = sdof_correlation(s1, bell, n)[:usable + 1]
     if correct_window:
         r = r / rw[:len(r)]
     fit = decay_fit(r, fs, (hi, lo))

@@ -12,6 +12,7 @@ each median afresh from up to 2000 lines (18 ms -> below 1 ms per spectrum).  Th
 numpy's (the middle value, or the mean of the two middle values of an even window), so the
 floors are bit-identical to the plain loop (:func:`window_medians_py`, kept as the reference
 the tests compare with); lines out of order fall back to numba's ``np.median`` per window.
+:func:`half_power_runs` finds, above such floors, each peak's half-power band.
 """
 from __future__ import annotations
 
@@ -108,4 +109,22 @@ def window_medians(s1, lines, half):
             out[i] = (s1[order[_kth(tree, top, h - 1)]] + s1[order[_kth(tree, top, h)]]) / 2
         else:
             out[i] = s1[order[_kth(tree, top, h)]]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def half_power_runs(s1: np.ndarray, lines: np.ndarray, floors: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Per line ``k`` (where ``ok``; ``(k, k)`` elsewhere): first and last line of the contiguous
+    run around ``k`` where the excess over the local floor is at least half the peak's,
+    ``s1 - floor >= (s1[k] - floor) / 2`` (lines >= 1); shape (len(lines), 2)."""
+    out = np.empty((lines.shape[0], 2), np.int64)
+    for i in range(lines.shape[0]):
+        lo = hi = lines[i]
+        if ok[i]:
+            h = floors[i] + 0.5 * (s1[lo] - floors[i])
+            while lo > 1 and s1[lo - 1] >= h:
+                lo -= 1
+            while hi < s1.shape[0] - 1 and s1[hi + 1] >= h:
+                hi += 1
+        out[i, 0], out[i, 1] = lo, hi
     return out
