@@ -130,14 +130,3 @@ def test_bad_inputs_raise_clear_errors(clean, settings):
         identify(clean, FS, [7.5, 15.0], settings=settings)
 
 
-
-def test_fast_peak_construction_equals_the_dataclass():
-    import pickle
-    import dataclasses
-    from vbi.oma.detection import Peak, _peak
-    values = (3.9, 65, "detected", 1e-3, 1e-5, 100.0, 0.99, 0.995, 0.99, (1.0, 0.7, 0.3), None, 4, 0.9, (3.8, 4.0))
-    fast, slow = _peak(values), Peak(*values)
-    assert fast == slow and hash(fast) == hash(slow) and fast.to_dict() == slow.to_dict()
-    assert pickle.loads(pickle.dumps(fast)) == slow
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        fast.line = 3

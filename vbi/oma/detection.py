@@ -106,17 +106,6 @@ class Peak:
         return d
 
 
-_PEAK_FIELDS = tuple(f.name for f in dataclasses.fields(Peak))
-
-
-def _peak(values: tuple) -> Peak:
-    """A Peak from its field values in order, without the frozen ``__init__``'s per-field
-    ``object.__setattr__`` (7 -> 1 us; ~1000 candidates per spectrum)."""
-    p = object.__new__(Peak)
-    p.__dict__.update(zip(_PEAK_FIELDS, values))
-    return p
-
-
 @dataclass(frozen=True)
 class Identification:
     """Result of :func:`detect` for one record: every candidate and the thresholds applied.
@@ -418,7 +407,9 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
     # ~1000 candidates per record: plain Python numbers first (tolist), not numpy scalars one by one
     hp = np.array(mode_half, dtype=np.int64).reshape(-1, 2)
     peaks = tuple(
-        _peak((fc, c, str(st), sc, fl, ra, co, a, b, tuple(sh), mi, lg, tc, (h0, h1)))
+        Peak(frequency_hz=fc, line=c, status=str(st), singular_value=sc, floor=fl, prominence_ratio=ra,
+             coherence_mac=co, mac_left=a, mac_right=b, shape=tuple(sh), merged_into_hz=mi,
+             coherence_lag_lines=lg, coherence_threshold=tc, half_power_hz=(h0, h1))
         for fc, c, st, sc, fl, ra, co, a, b, sh, mi, lg, tc, h0, h1 in zip(
             f[cand].tolist(), cand.tolist(), status, s1[cand].tolist(), floor.tolist(), ratio.tolist(),
             coh.tolist(), np.asarray(ml, float).tolist(), np.asarray(mr, float).tolist(),
