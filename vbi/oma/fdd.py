@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import validate
 from ..errors import ParameterError
+from .dft import windowed_rfft
 from .hermitian import cross_sums, eigh_stack
 
 #: Segment detrending of the Welch estimate: mean removed, or nothing.
@@ -176,14 +177,13 @@ def segment_plan(n_samples: int, fs_hz: float, resolution_hz: float, overlap: fl
 
 def _spectra(x: np.ndarray, fs_hz: float, resolution_hz: float, window: str, overlap: float, detrend: str):
     """Windowed segment spectra X (channels, segments, lines), the window and the plan."""
-    import scipy.fft
     validate.choice("detrend", detrend, DETRENDS)
     nperseg, noverlap, K = segment_plan(x.shape[0], fs_hz, resolution_hz, overlap)
     step = nperseg - noverlap
     w = window_samples(window, nperseg)
     xt = np.ascontiguousarray(x.T)                       # contiguous along time: fast segments
     seg = np.lib.stride_tricks.sliding_window_view(xt, nperseg, axis=1)[:, :(K - 1) * step + 1:step]
-    X = scipy.fft.rfft(seg * w, axis=-1, workers=-1)
+    X = windowed_rfft(seg, w)
     if detrend == "constant":
         # rfft((s - mean) w) = rfft(s w) - mean rfft(w): one pass over the data instead of two
         X -= seg.mean(axis=-1)[..., None] * np.fft.rfft(w)[None, None, :]
