@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.fft
+from numba import njit
 
 #: Segment lengths with a prime factor above this go through complex pairs.
 LARGEST_FAST_PRIME = 100
@@ -47,21 +48,38 @@ def windowed_rfft(seg: np.ndarray, w: np.ndarray) -> np.ndarray:
     n, K = seg.shape[-1], seg.shape[-2]
     if largest_prime_factor(n) <= LARGEST_FAST_PRIME or K < 2:
         return scipy.fft.rfft(seg * w, axis=-1, workers=-1)
-    h, M = K // 2, n // 2 + 1
-    p = np.empty(seg.shape[:-2] + (h, n), complex)
-    p.real = seg[..., 0:2 * h:2, :] * w
-    p.imag = seg[..., 1:2 * h:2, :] * w
-    P = scipy.fft.fft(p, axis=-1, workers=-1)
-    Pk, Pm = P[..., :M], np.empty(P.shape[:-1] + (M,), complex)
-    Pm[..., 0] = P[..., 0]
-    Pm[..., 1:] = P[..., n - 1:n - M:-1]                  # lines -1 .. -(M - 1), i.e. N - k
-    np.conjugate(Pm, out=Pm)
-    X = np.empty(seg.shape[:-1] + (M,), complex)
-    a, b = X[..., 0:2 * h:2, :], X[..., 1:2 * h:2, :]
-    np.add(Pk, Pm, out=a)
-    a *= 0.5
-    np.subtract(Pk, Pm, out=b)
-    b *= -0.5j
+    lead = seg.shape[:-2]
+    s3 = seg.reshape((-1,) + seg.shape[-2:]) if seg.ndim != 3 else seg
+    p = np.empty((s3.shape[0], K // 2, n), complex)
+    _pack(s3, np.ascontiguousarray(w, dtype=float), p)
+    P = scipy.fft.fft(p, axis=-1, workers=-1, overwrite_x=True)
+    X = np.empty((s3.shape[0], K, n // 2 + 1), complex)
+    _separate(P, X)
     if K % 2:
-        X[..., -1, :] = scipy.fft.rfft(seg[..., -1, :] * w, axis=-1)
-    return X
+        X[:, -1, :] = scipy.fft.rfft(s3[:, -1, :] * w, axis=-1)
+    return X.reshape(lead + X.shape[1:])
+
+
+@njit(cache=True, nogil=True)
+def _pack(seg, w, p):
+    """``p[r, j] = (seg[r, 2j] + i seg[r, 2j + 1]) * w``: one pass over the (strided) segments."""
+    for r in range(p.shape[0]):
+        for j in range(p.shape[1]):
+            a, b, q = seg[r, 2 * j], seg[r, 2 * j + 1], p[r, j]
+            for t in range(w.shape[0]):
+                q[t] = complex(a[t] * w[t], b[t] * w[t])
+
+
+@njit(cache=True, nogil=True)
+def _separate(P, X):
+    """The two real rows' spectra from each complex row's: ``X[r, 2j] = (P_k + P*_{-k}) / 2``,
+    ``X[r, 2j + 1] = (P_k - P*_{-k}) / 2i``, lines ``k = 0 .. M - 1``."""
+    n, M = P.shape[2], X.shape[2]
+    for r in range(P.shape[0]):
+        for j in range(P.shape[1]):
+            q, a, b = P[r, j], X[r, 2 * j], X[r, 2 * j + 1]
+            for k in range(M):
+                pk, pm = q[k], q[(n - k) % n].conjugate()
+                a[k] = 0.5 * (pk + pm)
+                s = pk - pm
+                b[k] = complex(0.5 * s.imag, -0.5 * s.real)
