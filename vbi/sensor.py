@@ -57,6 +57,7 @@ import numpy as np
 import scipy.signal
 
 from .errors import ParameterError
+from .polyphase import fir_decimate
 
 G0 = 9.80665            # m/s^2: the standard gravity of "g" and "ug" in data sheets
 UG = 1e-6 * G0          # 1 ug in m/s^2
@@ -331,7 +332,9 @@ def _linear_steps(a: np.ndarray, fs: float, sensor: Sensor, filt) -> tuple[np.nd
     linear in ``a``."""
     up, down, taps = filt
     a = analogue_band(a, fs, sensor)
-    if taps.size:
+    if taps.size and up == 1:
+        a = fir_decimate(a, taps, down)           # resample_poly(a, 1, down, window=taps), compiled
+    elif taps.size:
         a = scipy.signal.resample_poly(a, up, down, axis=0, window=taps)
     return a, fs * up / down
 

@@ -7,8 +7,8 @@ Steps (Peeters & De Roeck 1999; Rainieri & Fabbrocino 2014, Section 4.4.2)
 
 1. *Decimation* (:func:`decimate`, optional): FIR low-pass (Hamming-windowed sinc,
    ``2 * 20 q + 1`` taps, -6 dB at ``0.8`` of the new Nyquist frequency), centred (zero phase),
-   keeping every ``q``-th sample (what ``scipy.signal.resample_poly`` computes, bit for bit, by a
-   compiled polyphase loop that is ~3.5x faster).  An FIR filter has no poles
+   keeping every ``q``-th sample (what ``scipy.signal.resample_poly`` computes, bit for bit:
+   :func:`vbi.polyphase.fir_decimate`).  An FIR filter has no poles
    of its own: beyond its length the correlations of the filtered signal are sums of the same
    damped exponentials as those of the raw signal, so the modes are not shifted, and the
    500 Hz records need a Toeplitz matrix 5x smaller for the same time span at ``q = 5``.
@@ -50,9 +50,9 @@ import numpy as np
 import scipy.fft
 import scipy.linalg
 import scipy.signal
-from numba import njit
 
 from .. import validate
+from ..polyphase import fir_decimate
 from ..errors import ParameterError
 from ._results import ModeArrays, csv_table, json_text
 from .stabilisation import SelectedMode, StabilisationDiagram, select_modes, stabilisation_diagram
@@ -94,60 +94,7 @@ def decimate(y: Any, factor: int) -> np.ndarray:
     if q == 1:
         return a
     h = scipy.signal.firwin(2 * FIR_HALF_TAPS_PER_Q * q + 1, 0.8 / q, window="hamming")
-    return _fir_decimate(np.ascontiguousarray(a.T), np.ascontiguousarray(h, dtype=float), q).T
-
-
-_BLOCK = 4096  # outputs accumulated at a time (32 kB: stays in L1/L2 while every tap passes)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _fir_decimate(x, h, q):
-    """``y[c, j] = sum_t h[t] x[c, q j + H - t]`` (``H = (len(h) - 1) / 2``, ``x`` zero outside the
-    record), for ``j < ceil(n / q)``: ``resample_poly(x, 1, q, window=h)`` along each row.
-
-    The products of each output are summed in the order of upfirdn's loop (ascending sample),
-    so the result is the same to the bit; the speed comes from splitting ``x`` into its ``q``
-    phases, where the samples one tap meets for consecutive outputs are contiguous, and from
-    sweeping four taps over a block of outputs at once (one load and store of each partial sum
-    per four products).
-    """
-    m, n = x.shape
-    L = h.shape[0]
-    H = (L - 1) // 2
-    n_out = -(-n // q)
-    P = np.empty((q, n_out + (L - 1) // q + 1))   # P[p, i] = x[q i + p - H], zero outside
-    y = np.empty((m, n_out))
-    acc = np.empty(_BLOCK)
-    for c in range(m):
-        for p in range(q):
-            k0 = (p - H) % q
-            i0 = (k0 + H) // q
-            cnt = (n - k0 + q - 1) // q if k0 < n else 0
-            P[p, :i0] = 0.0
-            P[p, i0:i0 + cnt] = x[c, k0::q]
-            P[p, i0 + cnt:] = 0.0
-        for j0 in range(0, n_out, _BLOCK):
-            nb = min(_BLOCK, n_out - j0)
-            a = acc[:nb]
-            a[:] = 0.0
-            u = 0                                  # tap h[L - 1 - u] meets P[u % q, j + u // q]
-            while u + 4 <= L:
-                h0, h1, h2, h3 = h[L - 1 - u], h[L - 2 - u], h[L - 3 - u], h[L - 4 - u]
-                s0 = P[u % q, j0 + u // q:j0 + u // q + nb]
-                s1 = P[(u + 1) % q, j0 + (u + 1) // q:j0 + (u + 1) // q + nb]
-                s2 = P[(u + 2) % q, j0 + (u + 2) // q:j0 + (u + 2) // q + nb]
-                s3 = P[(u + 3) % q, j0 + (u + 3) // q:j0 + (u + 3) // q + nb]
-                for j in range(nb):
-                    a[j] = (((a[j] + h0 * s0[j]) + h1 * s1[j]) + h2 * s2[j]) + h3 * s3[j]
-                u += 4
-            while u < L:
-                hv = h[L - 1 - u]
-                s = P[u % q, j0 + u // q:j0 + u // q + nb]
-                for j in range(nb):
-                    a[j] += hv * s[j]
-                u += 1
-            y[c, j0:j0 + nb] = a
-    return y
+    return fir_decimate(a, h, q)
 
 
 def decimate_prefixes(y: Any, factor: int, counts: Sequence[int]) -> list[np.ndarray]:
