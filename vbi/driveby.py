@@ -178,12 +178,13 @@ def contact_acceleration(body_acc, fs_hz: float, body_mass_kg: float, stiffness_
     acceleration is multiplied in the frequency domain by :func:`contact_transfer`, which
     removes the car's own resonance.  The transfer grows as ``i m w / c`` at high frequencies, so everything
     above ``f_max_hz`` is discarded.  The record should start with the car at rest (zeros
-    before a crossing's entry); it is zero-padded to twice its length against wrap-around.
+    before a crossing's entry); it is zero-padded to at least twice its length against
+    wrap-around (to the next length of small primes: at other lengths the FFT is 5-10x slower).
 
     Parameters
     ----------
-    body_acc : array_like
-        Body acceleration, m/s^2, sampled at ``fs_hz`` (Hz).
+    body_acc : array_like, shape (samples,) or (samples, crossings)
+        Body acceleration, m/s^2, sampled at ``fs_hz`` (Hz); each column on its own.
     fs_hz : float
         Sampling rate, Hz.
     body_mass_kg, stiffness_n_m, damping_n_s_m : float
@@ -194,10 +195,13 @@ def contact_acceleration(body_acc, fs_hz: float, body_mass_kg: float, stiffness_
     Returns
     -------
     ndarray
-        Contact-point acceleration, m/s^2, the length of ``body_acc``.
+        Contact-point acceleration, m/s^2, the shape of ``body_acc``.
     """
+    import scipy.fft
     a = np.asarray(body_acc, float)
-    n = 2 * a.size
+    n = scipy.fft.next_fast_len(2 * a.shape[0], real=True)
     f = np.fft.rfftfreq(n, 1.0 / fs_hz)
     H = np.where(f <= f_max_hz, contact_transfer(f, body_mass_kg, stiffness_n_m, damping_n_s_m), 0.0)
-    return np.fft.irfft(np.fft.rfft(a, n) * H, n)[:a.size]
+    A = scipy.fft.rfft(a, n, axis=0)
+    A *= H if a.ndim == 1 else H[:, None]
+    return scipy.fft.irfft(A, n, axis=0)[:a.shape[0]]

@@ -163,13 +163,11 @@ def crossings_spectrum(record, spec: DriveBySpec, length_m: float, contact=None
         The shortest on-bridge time, s (the resolution is ~1 / T).
     """
     from .driveby import contact_acceleration
-    segs = []
-    for k in range(record.driveby_acc.shape[1]):
-        a = record.driveby_acc[:, k]
-        if contact is not None:
-            a = contact_acceleration(a, record.fs, contact.body_mass_kg, contact.stiffness_n_m,
-                                     contact.damping_n_s_m, spec.contact_max_hz)
-        segs.append(a[on_bridge(record, k, length_m)])
+    acc = record.driveby_acc
+    if contact is not None:
+        acc = contact_acceleration(acc, record.fs, contact.body_mass_kg, contact.stiffness_n_m,
+                                   contact.damping_n_s_m, spec.contact_max_hz)
+    segs = [acc[on_bridge(record, k, length_m), k] for k in range(acc.shape[1])]
     segs = [s for s in segs if s.size > 8]
     n = min(s.size for s in segs)
     spectra = [spectrum(s[:n], record.fs, spec.nfft, spec.window) for s in segs]
