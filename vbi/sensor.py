@@ -440,8 +440,14 @@ def band_rms_many(x: Any, fs_hz: float, bands_hz: Sequence[tuple[float, float]],
             raise ParameterError(f"band_hz = {band!r}: must be a pair (f1, f2) with 0 <= f1 < f2 <= fs_hz / 2 = "
                                  f"{fs / 2:g} Hz")
         checked.append((f1, f2))
-    nperseg = min(a.shape[0], max(8, round(fs / _real("resolution_hz", resolution_hz, *_HZ))))
-    f, p = scipy.signal.welch(a, fs=fs, nperseg=nperseg, axis=0)
+    res = _real("resolution_hz", resolution_hz, *_HZ)
+    nperseg = min(a.shape[0], max(8, round(fs / res)))
+    if nperseg == round(fs / res) and a.ndim == 2:
+        from .oma.fdd import psd_matrix  # scipy.signal.welch's estimate, with the FDD's fast transforms
+        f, G = psd_matrix(a, fs, resolution_hz=res)
+        p = np.diagonal(G, axis1=1, axis2=2).real
+    else:
+        f, p = scipy.signal.welch(a, fs=fs, nperseg=nperseg, axis=0)
     return [np.sqrt(p[(f >= f1) & (f <= f2)].sum(axis=0) * (f[1] - f[0])) for f1, f2 in checked]
 
 
