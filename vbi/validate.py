@@ -401,7 +401,7 @@ def _float_array(path: str, value: Any, what: str, error: ErrorType) -> np.ndarr
             fail(path, value, what, error=error)
     if raw.dtype.kind not in "iuf":
         fail(path, value, what, error=error)
-    return raw.astype(np.float64)
+    return raw if raw.dtype == np.float64 else raw.astype(np.float64)   # np.array copied already
 
 
 def array(path: str, value: Any, *, lo: float | None = None, hi: float | None = None,
@@ -483,8 +483,8 @@ def channels(path: str, value: Any, *, min_samples: int = 2, error: ErrorType = 
         raise error(f"{path} has shape {a.shape}: must have at least one channel (samples x channels)")
     if a.shape[0] < min_samples:
         raise error(f"{path} has {a.shape[0]} samples: must have at least {min_samples}")
-    bad = ~np.isfinite(a)
-    if bad.any():
+    if not np.isfinite(a).all():
+        bad = ~np.isfinite(a)
         i, j = (int(k) for k in np.argwhere(bad)[0])
         what = "NaN" if np.isnan(a[i, j]) else "inf"
         raise error(f"{path}[{i}, {j}] = {show(a[i, j])}: must be finite (sample {i} of channel {j} is "
