@@ -70,7 +70,8 @@ def _fir_decimate(x, h, q):
             i0 = (k0 + G) // q
             cnt = (n - k0 + q - 1) // q if k0 < n else 0
             P[p, :i0] = 0.0
-            P[p, i0:i0 + cnt] = x[c, k0::q]
+            for i in range(cnt):                  # loops, not slice copies: those compile numba's
+                P[p, i0 + i] = x[c, k0 + q * i]   # shape-mismatch error path (seconds, cold)
             P[p, i0 + cnt:] = 0.0
         for j0 in range(0, n_out, _BLOCK):
             nb = min(_BLOCK, n_out - j0)
@@ -92,5 +93,6 @@ def _fir_decimate(x, h, q):
                 for j in range(nb):
                     a[j] += hv * s[j]
                 u += 1
-            y[c, j0:j0 + nb] = a
+            for j in range(nb):
+                y[c, j0 + j] = a[j]
     return y

@@ -42,7 +42,7 @@ def local_floors(s1: np.ndarray, lines: np.ndarray, *, relative_halfwidth: float
     """
     lines = np.asarray(lines, dtype=np.int64)
     half = np.maximum(np.ceil(relative_halfwidth * lines), min_lines).astype(np.int64)
-    return window_medians(np.ascontiguousarray(s1, dtype=np.float64), lines, half)
+    return window_medians(s1, lines, half)
 
 
 def window_medians_py(s1: np.ndarray, lines: np.ndarray, half: np.ndarray) -> np.ndarray:
@@ -78,19 +78,31 @@ def _add(tree, rank, d):
         i += i & -i
 
 
-@njit(cache=True, nogil=True)
 def window_medians(s1, lines, half):
-    """:func:`window_medians_py`, compiled, over one sliding window (module docstring)."""
-    nf, nl = s1.shape[0], lines.shape[0]
-    out = np.empty(nl)
+    """:func:`window_medians_py`, compiled, over one sliding window (module docstring).
+
+    The order check, the ranks and the fallback's dispatch are plain numpy here: compiled,
+    ``argsort``, fancy assignment and the ``np.median`` fallback cost ~10 s of numba compiling
+    per cold cache, whereas the loop itself takes ~1 s.
+    """
+    s1 = np.ascontiguousarray(s1, dtype=np.float64)
+    lines, half = np.asarray(lines, np.int64), np.asarray(half, np.int64)
+    nf = s1.shape[0]
     los, his = np.maximum(1, lines - half), np.minimum(nf, lines + half + 1)
-    if nl > 1 and (np.any(los[1:] < los[:-1]) or np.any(his[1:] < his[:-1])):
+    if lines.shape[0] > 1 and (np.any(los[1:] < los[:-1]) or np.any(his[1:] < his[:-1])):
         return _median_per_window(s1, lines, half)
-    # the window as a Fenwick tree over the ranks of s1's values: insert, remove and the
-    # k-th smallest in O(log n) each
-    order = np.argsort(s1)
+    order = np.argsort(s1, kind="quicksort")
     rank = np.empty(nf, np.int64)
     rank[order] = np.arange(nf)
+    return _sliding_medians(s1, order, rank, los, his)
+
+
+@njit(cache=True, nogil=True)
+def _sliding_medians(s1, order, rank, los, his):
+    # the window as a Fenwick tree over the ranks of s1's values: insert, remove and the
+    # k-th smallest in O(log n) each
+    nf, nl = s1.shape[0], los.shape[0]
+    out = np.empty(nl)
     tree = np.zeros(nf + 1, np.int64)
     top = 1
     while top * 2 <= nf:

@@ -73,8 +73,11 @@ def _jacobi(A, V):
 def _eigh_stack(G, lam, vec):
     A = np.empty(G.shape[1:], np.complex128)
     worst = 0
+    m = A.shape[0]
     for k in range(G.shape[0]):
-        A[:, :] = G[k]
+        for i in range(m):          # element loops, not A[:, :] = G[k]: a slice copy compiles
+            for j in range(m):      # numba's shape-mismatch error path (~5 s per cold cache)
+                A[i, j] = G[k, i, j]
         n = _jacobi(A, vec[k])
         worst = max(worst, n)
         for i in range(A.shape[0]):
