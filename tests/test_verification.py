@@ -130,30 +130,41 @@ def wavy_road(amplitude_m=0.01, wavelength_m=5.0, phase=0.3):
             lambda x: amplitude_m * w * np.cos(w * x + phase))
 
 
+def wavy_case(contact="hermite"):
+    params = single_span(instrumented__positions_m=[7.5, 15.0], record__bridge_x_m=[7.5, 15.0],
+                         integration__duration_s=2.6, integration__dt_s=SPRUNG_DT,
+                         bridge__contact_shape_functions=contact)
+    moving = [(0.0, SLOW_TRUCK), (0.5, CAR)]
+    cols = {key: [veh[key] for _, veh in moving] for key in TRUCK}
+    return params, moving, Traffic(["truck", "car"], [t for t, _ in moving], **cols)
+
+
+@pytest.fixture(scope="module")
+def wavy_modal():
+    """The modal solution of the wavy-road case (the FE contact functions do not enter it)."""
+    params, moving, traffic = wavy_case()
+    ins = params.instrumented
+    parked = [(x, ins.body_mass_kg, ins.stiffness_n_m, ins.damping_n_s_m, ins.wheel_mass_kg)
+              for x in ins.positions_m]
+    t = np.arange(simulation.n_samples(params, traffic)) * SPRUNG_DT
+    return modal_vbi(params, moving, parked, t, np.array(params.bridge_x_m), road=wavy_road())
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("contact", ["hermite", "interdependent"])
-def test_two_vehicles_on_a_wavy_road_match_modal_solution(contact):
+def test_two_vehicles_on_a_wavy_road_match_modal_solution(contact, wavy_modal):
     """A truck (15 m/s, enters at 0 s) overtaken on the bridge by a car (25 m/s, enters at
     0.5 s; both on the same element at 1.25 s, x = 18.75 m), two parked vehicles at L/4 and
     L/2 and a sinusoidal road (10 mm, 5 m wavelength): several contact blocks in the band,
     the restart of the factorisation, vehicles leaving, and the roughness terms of
     Eqs. (31)-(32)."""
-    dt = SPRUNG_DT
-    params = single_span(instrumented__positions_m=[7.5, 15.0], record__bridge_x_m=[7.5, 15.0],
-                         integration__duration_s=2.6, integration__dt_s=dt,
-                         bridge__contact_shape_functions=contact)
-    r, dr = wavy_road()
+    params, moving, traffic = wavy_case(contact)
+    r, _ = wavy_road()
     x0, x1 = simulation.road_extent(params)
     xg = roughness.grid(x0, x1, params.roughness.grid_step_m)
-    moving = [(0.0, SLOW_TRUCK), (0.5, CAR)]
-    cols = {key: [veh[key] for _, veh in moving] for key in TRUCK}
-    traffic = Traffic(["truck", "car"], [t for t, _ in moving], **cols)
     rec = simulation.simulate(params, traffic, roughness.Profile(xg, r(xg)))
-    ins = params.instrumented
-    parked = [(x, ins.body_mass_kg, ins.stiffness_n_m, ins.damping_n_s_m, ins.wheel_mass_kg)
-              for x in ins.positions_m]
-    disp, acc, pacc = modal_vbi(params, moving, parked, times(rec, dt), np.array(params.bridge_x_m),
-                                road=(r, dr))
+    disp, acc, pacc = wavy_modal
+    assert disp.shape == rec.bridge_disp.shape
     for j in range(2):
         # displacement: measured 0.06-0.08 % of the peak; bound 1 % as above
         err = np.abs(rec.bridge_disp[:, j] - disp[:, j]).max() / np.abs(disp[:, j]).max()

@@ -236,11 +236,13 @@ def modal_vbi(params, moving: Sequence[tuple[float, dict]], parked: Sequence[tup
     psi = [np.sin(k * xp) for xp, *_ in parked]
     i_park = 2 * nm + 2 * len(veh)
 
+    damp, stiff = 2 * zeta * om, om**2
+
     def accelerations(t, y):
         Y, Yd = y[:nm], y[nm:2 * nm]
-        A = np.diag(np.full(nm, mn))
-        rhs = -mn * (2 * zeta * om * Yd + om**2 * Y)
+        rhs = -mn * (damp * Yd + stiff * Y)
         q_dd = np.zeros(len(veh))
+        wheels, wheel_masses = [], []      # the modal mass matrix is mn I + sum_j m_j phi_j phi_j^T
         for i, (t_in, v, mv, kv, cv, mw) in enumerate(veh):
             x = v * (t - t_in)
             if not 0.0 <= x <= length:
@@ -248,17 +250,25 @@ def modal_vbi(params, moving: Sequence[tuple[float, dict]], parked: Sequence[tup
             ph, dph = np.sin(k * x), k * np.cos(k * x)
             q, qd = y[2 * nm + 2 * i], y[2 * nm + 2 * i + 1]
             s = cv * (qd - (ph @ Yd + v * (dph @ Y)) - v * dr(x)) + kv * (q - ph @ Y - r(x))
-            A += mw * np.outer(ph, ph)
+            wheels.append(ph)
+            wheel_masses.append(mw)
             rhs -= ph * ((mv + mw) * g + mw * (2 * v * (dph @ Yd) - v * v * ((k * k * ph) @ Y)) - s)
             q_dd[i] = -s / mv
         p_dd = []
         for i, (xp, mvp, kvp, cvp, mwp) in enumerate(parked):
             j = i_park + 2 * i
             s = cvp * (y[j + 1] - psi[i] @ Yd) + kvp * (y[j] - psi[i] @ Y - r(xp))
-            A += mwp * np.outer(psi[i], psi[i])
+            wheels.append(psi[i])
+            wheel_masses.append(mwp)
             rhs -= psi[i] * ((mvp + mwp) * g - s)
             p_dd.append(-s / mvp)
-        return np.linalg.solve(A, rhs), q_dd, p_dd
+        if not wheels:
+            return rhs / mn, q_dd, p_dd
+        # Woodbury: (mn I + U W U^T)^-1 = (I - U (mn W^-1 + U^T U)^-1 U^T) / mn, a p x p solve
+        # (p wheels) instead of an n_modes x n_modes one
+        U = np.array(wheels).T
+        S = U.T @ U + np.diag(mn / np.array(wheel_masses))
+        return (rhs - U @ np.linalg.solve(S, U.T @ rhs)) / mn, q_dd, p_dd
 
     def f(t, y):
         Ydd, q_dd, p_dd = accelerations(t, y)
