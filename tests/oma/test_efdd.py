@@ -166,3 +166,24 @@ def test_precomputed_spectra_give_the_same_modes(brief_record):
     assert [m.damping_ratio for m in given.modes] == [m.damping_ratio for m in direct.modes]
     with pytest.raises(ParameterError, match="spectra: computed with"):
         efdd.efdd(None, 500.0, freqs, spectra=fdd(brief_record, 500.0, resolution_hz=0.06))
+
+
+def test_compiled_extrema_equal_the_plain_loop():
+    from vbi.oma.decrement import _extrema
+    rng = np.random.default_rng(5)
+    t = np.arange(4000) / 500.0
+    r = np.exp(-0.3 * t) * np.cos(2 * np.pi * 3.9 * t + 0.2) + 1e-3 * rng.standard_normal(t.size)
+    r[0] = 1.0
+    sgn = np.signbit(r)
+    z = np.flatnonzero(sgn[1:] != sgn[:-1])
+    ref_t, ref_a = [], []
+    for a, b in zip(z[:-1] + 1, z[1:] + 1):       # the former Python loop
+        k = a + int(np.argmax(np.abs(r[a:b])))
+        y0, y1, y2 = (r[k - 1], r[k], r[k + 1]) if 0 < k < len(r) - 1 else (r[k], r[k], r[k])
+        den = y0 - 2 * y1 + y2
+        p = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+        ref_t.append((k + p) / 500.0)
+        ref_a.append(abs(y1 - 0.25 * (y0 - y2) * p))
+    ext_t, ext_a = _extrema(r, z, 500.0)
+    assert len(ref_t) > 20 and np.array_equal(ext_t, ref_t) and np.array_equal(ext_a, ref_a)
+    assert _extrema(r, z[:1], 500.0)[0].shape == (0,)

@@ -17,6 +17,8 @@ import numpy as np
 import scipy.fft
 import scipy.signal
 
+from numba import njit
+
 from .. import validate
 
 WRAP_TOLERANCE = 0.01  # lags used: wrap-around weight r_w(N - k) <= 1 % of r_w(k) (Hann: k <= 0.244 N)
@@ -104,15 +106,7 @@ def decay_fit(r: np.ndarray, fs_hz: float, amplitude_range: tuple[float, float] 
     sgn = np.signbit(r)
     z = np.flatnonzero(sgn[1:] != sgn[:-1])             # r[z] and r[z + 1] differ in sign
     tz = (z + r[z] / (r[z] - r[z + 1])) / fs_hz
-    ext_t, ext_a = [], []
-    for a, b in zip(z[:-1] + 1, z[1:] + 1):             # samples strictly between two crossings
-        k = a + int(np.argmax(np.abs(r[a:b])))
-        y0, y1, y2 = (r[k - 1], r[k], r[k + 1]) if 0 < k < len(r) - 1 else (r[k], r[k], r[k])
-        den = y0 - 2 * y1 + y2
-        p = 0.5 * (y0 - y2) / den if den != 0 else 0.0
-        ext_t.append((k + p) / fs_hz)
-        ext_a.append(abs(y1 - 0.25 * (y0 - y2) * p))
-    ext_a = np.array(ext_a)
+    ext_t, ext_a = _extrema(r, z, float(fs_hz))
     start = np.flatnonzero(ext_a <= hi)
     j0 = j1 = 0
     if start.size:
@@ -135,3 +129,26 @@ def decay_fit(r: np.ndarray, fs_hz: float, amplitude_range: tuple[float, float] 
     out.update(frequency_hz=fd / math.sqrt(1.0 - zeta * zeta) if zeta < 1 else math.nan,
                damped_frequency_hz=fd, damping_ratio=zeta, n_extrema=int(j1 - j0), lag_range_s=(t0, t1))
     return out
+
+
+@njit(cache=True, nogil=True)
+def _extrema(r, z, fs_hz):
+    """Time (s) and magnitude of the extremum between each two consecutive zero crossings
+    ``z`` (a parabola through the largest ``|r|`` and its neighbours): one compiled pass."""
+    n = max(z.shape[0] - 1, 0)
+    ext_t, ext_a = np.empty(n), np.empty(n)
+    for i in range(n):
+        a, b = z[i] + 1, z[i + 1] + 1               # samples strictly between two crossings
+        k, best = a, abs(r[a])
+        for j in range(a + 1, b):                   # the first largest |r|, as np.argmax
+            if abs(r[j]) > best:
+                k, best = j, abs(r[j])
+        if 0 < k < r.shape[0] - 1:
+            y0, y1, y2 = r[k - 1], r[k], r[k + 1]
+        else:
+            y0 = y1 = y2 = r[k]
+        den = y0 - 2 * y1 + y2
+        p = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+        ext_t[i] = (k + p) / fs_hz
+        ext_a[i] = abs(y1 - 0.25 * (y0 - y2) * p)
+    return ext_t, ext_a
