@@ -179,7 +179,7 @@ def contact_acceleration(body_acc, fs_hz: float, body_mass_kg: float, stiffness_
     removes the car's own resonance.  The transfer grows as ``i m w / c`` at high frequencies, so everything
     above ``f_max_hz`` is discarded.  The record should start with the car at rest (zeros
     before a crossing's entry); it is zero-padded to at least twice its length against
-    wrap-around (to the next length of small primes: at other lengths the FFT is 5-10x slower).
+    wrap-around (to the next length of small primes: at others the FFT is several times slower).
 
     Parameters
     ----------

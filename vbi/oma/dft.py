@@ -1,10 +1,10 @@
 """Real DFTs of windowed Welch segments, fast at every segment length.
 
 Welch's estimate transforms every segment, so the transform's speed at the segment length
-``N`` sets the speed of every spectrum.  pocketfft (scipy.fft) runs a large prime factor ``p``
-of ``N`` in its *real* transform as an ``O(p^2)`` pass, but not in its complex one (which
-switches to Bluestein's algorithm): the paper's 0.06 Hz at 500 Hz gives ``N = 8333 =
-13 x 641``, where one real transform costs as much as 14 at ``N = 8192``.  At such lengths
+``N`` sets the speed of every spectrum.  The paper's 0.06 Hz at 500 Hz gives ``N = 8333 =
+13 x 641``, where one real transform of pocketfft (scipy.fft) costs as much as 14 at
+``N = 8192`` (measured; a large prime factor is slow in its real transform), while its
+complex transform of the same length copes far better.  At such lengths
 :func:`windowed_rfft` packs two consecutive segments ``a, b`` into one complex sequence
 ``a + i b`` and separates the spectra by the symmetry of real transforms,
 ``A_k = (P_k + conj(P_{-k})) / 2``, ``B_k = (P_k - conj(P_{-k})) / 2i``: 1.5x faster at

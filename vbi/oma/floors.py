@@ -83,7 +83,7 @@ def window_medians(s1, lines, half):
 
     The order check, the ranks and the fallback's dispatch are plain numpy here: compiled,
     ``argsort``, fancy assignment and the ``np.median`` fallback cost ~10 s of numba compiling
-    per cold cache, whereas the loop itself takes ~1 s.
+    per cold cache, whereas the sliding loop alone compiles in ~2 s.
     """
     s1 = np.ascontiguousarray(s1, dtype=np.float64)
     lines, half = np.asarray(lines, np.int64), np.asarray(half, np.int64)
