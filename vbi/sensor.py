@@ -440,10 +440,11 @@ def band_rms_many(x: Any, fs_hz: float, bands_hz: Sequence[tuple[float, float]],
             raise ParameterError(f"band_hz = {band!r}: must be a pair (f1, f2) with 0 <= f1 < f2 <= fs_hz / 2 = "
                                  f"{fs / 2:g} Hz")
         checked.append((f1, f2))
+    from .oma.fdd import psd_matrix, segment_length  # the FDD's segments and fast transforms
     res = _real("resolution_hz", resolution_hz, *_HZ)
-    nperseg = min(a.shape[0], max(8, round(fs / res)))
-    if nperseg == round(fs / res) and a.ndim == 2:
-        from .oma.fdd import psd_matrix  # scipy.signal.welch's estimate, with the FDD's fast transforms
+    full = segment_length(fs, res)
+    nperseg = min(a.shape[0], max(8, full))
+    if nperseg == full and a.ndim == 2:           # scipy.signal.welch's estimate, by the FDD's code
         f, G = psd_matrix(a, fs, resolution_hz=res)
         p = np.diagonal(G, axis1=1, axis2=2).real
     else:

@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 import scipy.fft
 import scipy.signal
-
 from numba import njit
 
 from .. import validate

@@ -160,5 +160,5 @@ def cross_sums(X: np.ndarray, k0: int = 0, k1: int | None = None, top: int | Non
     if X.strides[2] != X.itemsize:
         X = np.ascontiguousarray(X)
     out = np.empty((top, X.shape[0], X.shape[0]), np.complex128)
-    _cross_sums(X.view(np.float64) if X.shape[2] else np.zeros(X.shape[:2] + (0,)), int(k0), k1, top, out)
+    _cross_sums(X.view(np.float64), int(k0), k1, top, out)
     return out

@@ -52,8 +52,8 @@ import scipy.linalg
 import scipy.signal
 
 from .. import validate
-from ..polyphase import fir_decimate
 from ..errors import ParameterError
+from ..polyphase import fir_decimate
 from ._results import ModeArrays, csv_table, json_text
 from .stabilisation import SelectedMode, StabilisationDiagram, select_modes, stabilisation_diagram
 
