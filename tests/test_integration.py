@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from vbi import beam, integration, kernel_data
+from vbi import banded, beam, integration, kernel_data
 from vbi.parameters import paper
 
 
@@ -38,10 +38,61 @@ def test_twisted_band_factor_solves_like_dense(n):
     np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
     # the padded form the kernel uses, and the columns of the inverse
     xp = np.concatenate([np.zeros(3), b, np.zeros(3)])
-    integration.band_solve_padded(B, middle_inverse, xp)
+    banded.band_solve_padded(B, middle_inverse, xp)
     assert np.array_equal(xp[3:-3], x) and not xp[:3].any() and not xp[-3:].any()
     G = kernel_data.inverse_columns(B, middle_inverse)
     np.testing.assert_allclose(A @ G.T, np.eye(n), rtol=0, atol=1e-12)
+
+
+def _random_block_tridiagonal(rng, nodes, dominant=10.0):
+    A = np.zeros((2 * nodes, 2 * nodes))
+    for k in range(nodes):
+        for j in range(max(0, k - 1), min(nodes, k + 2)):
+            A[2 * k:2 * k + 2, 2 * j:2 * j + 2] = rng.normal(size=(2, 2))
+        A[2 * k:2 * k + 2, 2 * k:2 * k + 2] += dominant * np.eye(2)
+    return A
+
+
+@pytest.mark.parametrize("nodes", [2, 3, 4, 5, 6, 7, 8, 30, 61])
+def test_twisted_block_factor_solves_like_dense(nodes):
+    # odd and even node counts: the bottom side has one node more than the top, or the same
+    rng = np.random.default_rng(100 + nodes)
+    A = _random_block_tridiagonal(rng, nodes)
+    B = beam.to_band(A)
+    B0 = B.copy()
+    f = kernel_data.block_factor(B)
+    assert np.array_equal(B, B0)                       # the band is not modified
+    assert not f[0, 0].any() and not f[-1, 0].any()    # no multiplier at the ends
+    b = rng.normal(size=2 * nodes)
+    x = b.copy()
+    integration.block_solve(f, x)
+    np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
+
+
+def test_block_factor_refuses_what_it_cannot_factor():
+    with pytest.raises(ValueError, match="n even"):
+        kernel_data.block_factor(np.ones((5, 7)))
+    A = _random_block_tridiagonal(np.random.default_rng(0), 4)
+    A[0, 3] = 1.0                                      # w_0 coupled to theta_1: fine
+    kernel_data.block_factor(beam.to_band(A))
+    A[2, 7] = 0.0
+    A[3, 6] = 1.0                                      # theta_1 coupled to w_3: not block-tridiagonal
+    with pytest.raises(ValueError, match="block-tridiagonal"):
+        kernel_data.block_factor(beam.to_band(A))
+
+
+def test_block_factor_of_the_paper_effective_matrix_matches_the_band_factor():
+    # the kernel's step matrix: both factorisations solve it alike, to round-off
+    from vbi import simulation
+    model = simulation.build_model(paper(), None)
+    n = model.bridge.effective_inverse.shape[0]
+    b = np.random.default_rng(3).normal(size=n)
+    b[model.bridge.fixed_dofs] = 0.0
+    x = b.copy()
+    integration.block_solve(model.bridge.effective_blocks, x)
+    np.testing.assert_allclose(x, model.bridge.effective_inverse.T @ b, rtol=1e-11, atol=1e-14 * np.abs(x).max())
+    assert np.all(x[model.bridge.fixed_dofs] == 0.0)
 
 
 def test_twisted_band_factor_of_the_paper_stiffness():
@@ -96,7 +147,7 @@ def test_step_solve_with_vehicles_on_the_bridge_matches_the_assembled_matrix():
     r = np.random.default_rng(1).normal(size=n)
     r[br.fixed_dofs] = 0.0
     x = r.copy()
-    kernel_data.band_solve(br.effective_factor, br.middle_inverse, x)
+    integration.block_solve(br.effective_blocks, x)
     integration._woodbury(m, on, me, mN, mu, br.effective_inverse, x, np.empty((m, m + 1)))
     np.testing.assert_allclose(x, np.linalg.solve(S, r), rtol=1e-10, atol=1e-12 * np.abs(x).max())
     assert np.all(x[br.fixed_dofs] == 0.0)

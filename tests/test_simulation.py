@@ -253,7 +253,8 @@ def test_no_import_cycle_and_the_kernel_at_the_bottom():
     graph = {p.stem: _vbi_imports(p) & {q.stem for q in pkg.glob("*.py")} for p in pkg.glob("*.py")}
     list(graphlib.TopologicalSorter(graph).static_order())  # raises CycleError on a cycle
     assert graph["integration"] == set()                  # the kernel imports nothing from vbi
-    assert graph["kernel_data"] == {"integration"}
+    assert graph["banded"] == {"integration"}             # the factorisations: the kernel's constants only
+    assert graph["kernel_data"] == {"banded", "integration"}
     assert not graph["parameters"] & {"beam", "integration", "kernel_data", "simulation"}
     assert not graph["beam"] & {"kernel_data", "simulation"}
 

@@ -15,9 +15,9 @@ with ``t_a = t_n + (1-af) dt``, ``g = 1/2 - am + af``, ``b = (1 - am + af)^2 / 4
 roughness are evaluated at ``t_a``.
 
 Each step solves for the new bridge accelerations with the constant part of the effective
-matrix (banded beam + parked vehicles), factored once by a twisted LU
-(:func:`vbi.kernel_data.band_factor`: each sweep is two independent chains, their unknowns
-in registers).  A vehicle on the bridge adds a rank-one block ``{N} {u}^T`` on one element's
+matrix (banded beam + parked vehicles), factored once by a twisted block LU over the
+nodes' 2 x 2 blocks (:func:`vbi.kernel_data.block_factor`: each sweep is two independent
+chains of n / 4 nodes).  A vehicle on the bridge adds a rank-one block ``{N} {u}^T`` on one element's
 4 DOFs once its body DOF is condensed out; the Woodbury identity accounts for these with the
 element's precomputed inverse columns and an m x m system (m vehicles on the bridge).
 Vehicles on the rigid roads are single-DOF systems, same scheme."""
@@ -53,50 +53,45 @@ def numerical_frequency(f_hz, dt_s: float, alpha_m: float = 0.5, alpha_f: float 
     return np.array(out)
 
 
-# ----------------------------------------------------------------------------- band algebra
+# ----------------------------------------------------------------------------- block algebra
 @njit(cache=True, error_model="numpy")
-def band_solve_padded(F, middle_inverse, xp):
-    """Solve with the factors of :func:`vbi.kernel_data.band_factor`, in place, padded.
+def block_solve(f, x):
+    """Solve in place with the twisted block LU factor ``f`` of :func:`vbi.kernel_data.block_factor`.
 
     Parameters
     ----------
-    F, middle_inverse : ndarray, shapes (n, 7) and (3, 3)
-        The factors and the middle block's inverse that ``band_factor`` returned.
-    xp : ndarray, shape (n + 6,)
-        The right-hand side at ``xp[3:3+n]``, 3 zeros on each side (no bounds tests); overwritten.
+    f : ndarray, shape (n / 2, 3, 4)
+        Per node: multiplier, neighbour block and inverse pivot, row-major 2 x 2.
+    x : ndarray, shape (n,)
+        The right-hand side, overwritten by the solution.
     """
-    n, m = F.shape[0], (F.shape[0] - P) // 2
-    nb = n - m - P            # m or m + 1 rows below the middle block
-    # forward, from both ends; each chain's newest unknowns stay in registers, not reloaded
-    # from xp (store-to-load latency on the chain): xp[t..t+2], xp[i+4..i+6], padding first
-    t0 = t1 = t2 = b4 = b5 = b6 = 0.0
-    for t in range(m):
-        i = n - 1 - t
-        t0, t1, t2 = t1, t2, xp[P + t] - F[t, 0] * t0 - F[t, 1] * t1 - F[t, 2] * t2
-        b6, b5, b4 = b5, b4, xp[P + i] - F[i, 6] * b6 - F[i, 5] * b5 - F[i, 4] * b4
-        xp[P + t], xp[P + i] = t2, b4
-    if nb > m:
-        i = n - 1 - m
-        xp[P + i] = xp[P + i] - F[i, 6] * b6 - F[i, 5] * b5 - F[i, 4] * b4
-    # the middle rows: the top side's multipliers left of the block, the bottom side's right
-    y0 = xp[P + m] - F[m, 0] * xp[m] - F[m, 1] * xp[m + 1] - F[m, 2] * xp[m + 2] - F[m, 6] * xp[m + 6]
-    y1 = (xp[P + m + 1] - F[m + 1, 0] * xp[m + 1] - F[m + 1, 1] * xp[m + 2] - F[m + 1, 5] * xp[m + 6]
-          - F[m + 1, 6] * xp[m + 7])
-    y2 = (xp[P + m + 2] - F[m + 2, 0] * xp[m + 2] - F[m + 2, 4] * xp[m + 6] - F[m + 2, 5] * xp[m + 7]
-          - F[m + 2, 6] * xp[m + 8])
-    for r in range(P):
-        xp[P + m + r] = middle_inverse[r, 0] * y0 + middle_inverse[r, 1] * y1 + middle_inverse[r, 2] * y2
+    nn = f.shape[0]
+    m = (nn - 1) // 2
+    # forward from both ends (the end nodes' multipliers are zero); each chain carries its
+    # node's two unknowns in registers; the inverse pivot's product is off the chain
+    y0 = y1 = q0 = q1 = 0.0
+    for t in range(nn - 1 - m):
+        i = nn - 1 - t
+        q0, q1 = x[2 * i] - (f[i, 0, 0] * q0 + f[i, 0, 1] * q1), x[2 * i + 1] - (f[i, 0, 2] * q0 + f[i, 0, 3] * q1)
+        x[2 * i], x[2 * i + 1] = f[i, 2, 0] * q0 + f[i, 2, 1] * q1, f[i, 2, 2] * q0 + f[i, 2, 3] * q1
+        if t < m:
+            y0, y1 = x[2 * t] - (f[t, 0, 0] * y0 + f[t, 0, 1] * y1), x[2 * t + 1] - (f[t, 0, 2] * y0 + f[t, 0, 3] * y1)
+            x[2 * t], x[2 * t + 1] = f[t, 2, 0] * y0 + f[t, 2, 1] * y1, f[t, 2, 2] * y0 + f[t, 2, 3] * y1
+    # the middle node, from both sides
+    r0 = x[2 * m] - (f[m, 0, 0] * y0 + f[m, 0, 1] * y1) - (f[m, 1, 0] * q0 + f[m, 1, 1] * q1)
+    r1 = x[2 * m + 1] - (f[m, 0, 2] * y0 + f[m, 0, 3] * y1) - (f[m, 1, 2] * q0 + f[m, 1, 3] * q1)
+    y0, y1 = f[m, 2, 0] * r0 + f[m, 2, 1] * r1, f[m, 2, 2] * r0 + f[m, 2, 3] * r1
+    x[2 * m], x[2 * m + 1] = y0, y1
+    q0, q1 = y0, y1
     # backward, from the middle outwards
-    t4, t5, t6 = b0_, b1_, b2_ = xp[P + m], xp[P + m + 1], xp[P + m + 2]  # xp[i+4..i+6], xp[j..j+2]
-    for t in range(m):
-        i = m - 1 - t
-        t6, t5, t4 = t5, t4, xp[P + i] * F[i, P] - F[i, 6] * t6 - F[i, 5] * t5 - F[i, 4] * t4
-        j = m + P + t
-        b0_, b1_, b2_ = b1_, b2_, xp[P + j] * F[j, P] - F[j, 0] * b0_ - F[j, 1] * b1_ - F[j, 2] * b2_
-        xp[P + i], xp[P + j] = t4, b2_
-    if nb > m:
-        i = m + P + m
-        xp[P + i] = xp[P + i] * F[i, P] - F[i, 0] * b0_ - F[i, 1] * b1_ - F[i, 2] * b2_
+    for t in range(nn - 1 - m):
+        i = m + 1 + t
+        q0, q1 = x[2 * i] - (f[i, 1, 0] * q0 + f[i, 1, 1] * q1), x[2 * i + 1] - (f[i, 1, 2] * q0 + f[i, 1, 3] * q1)
+        x[2 * i], x[2 * i + 1] = q0, q1
+        if t < m:
+            j = m - 1 - t
+            y0, y1 = x[2 * j] - (f[j, 1, 0] * y0 + f[j, 1, 1] * y1), x[2 * j + 1] - (f[j, 1, 2] * y0 + f[j, 1, 3] * y1)
+            x[2 * j], x[2 * j + 1] = y0, y1
 
 
 # ----------------------------------------------------------------------------- contact
@@ -360,8 +355,7 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
     npk = pstate.shape[0]
     nveh = moving.entry_time.shape[0]
     nm = max(nveh, 1)
-    resp = np.zeros(n + 2 * P)   # right-hand side, padded for band_solve_padded
-    res = resp[P:P + n]
+    res = np.zeros(n)            # right-hand side, then the new accelerations
     ve, de = np.empty(n), np.empty(n)
     wa, wk = np.zeros(n + 2 * P), np.zeros(n + 2 * P)  # padded operands of the band products
     # per vehicle: z (4), then S_qq, h, r_q (constant when parked but r_q); for the moving
@@ -376,6 +370,7 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
     mS, mr, scratch = np.empty(nm), np.empty(nm), np.empty((3, 4))
     me, on = np.empty(nm, np.int64), np.empty(nm, np.int64)
     C = np.empty((4, 5))         # Woodbury workspace, grown if more are on the bridge
+    ra0, ra1 = bridge.rayleigh_mass, bridge.rayleigh_stiffness
     for k in range(k0, k1):
         tn = k * dt
         ta = tn + (1.0 - af) * dt
@@ -390,12 +385,13 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
             active[counters[1]] = j
             counters[1] += 1
             counters[0] += 1
-        # bridge predictors and the residual of the constant part
-        for i in range(n):
-            ve[i] = v[i] + cv_ * a[i]
-            de[i] = d[i] + cd0 * v[i] + cd1 * a[i]
-            wa[P + i] = am * a[i] + bridge.rayleigh_mass * ve[i]       # M (am a0) + (a0 M) ve  (Rayleigh C)
-            wk[P + i] = bridge.rayleigh_stiffness * ve[i] + de[i]      # (a1 K) ve + K de
+        # bridge predictors (later steps: in the update) and the residual of the constant part
+        if k == k0:
+            for i in range(n):
+                ve[i] = v[i] + cv_ * a[i]
+                de[i] = d[i] + cd0 * v[i] + cd1 * a[i]
+                wa[P + i] = am * a[i] + ra0 * ve[i]       # M (am a0) + (a0 M) ve  (Rayleigh C)
+                wk[P + i] = ra1 * ve[i] + de[i]           # (a1 K) ve + K de
         # over the transposed band: the rows are independent and vectorise
         for i in range(n):
             s = 0.0
@@ -439,7 +435,7 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
         for i in range(bridge.fixed_dofs.shape[0]):
             res[bridge.fixed_dofs[i]] = 0.0
         # the new bridge accelerations: the constant part's solution, then the Woodbury correction
-        band_solve_padded(bridge.effective_factor, bridge.middle_inverse, resp)
+        block_solve(bridge.effective_blocks, res)
         if n_on > 0:
             if n_on > C.shape[0]:
                 C = np.empty((2 * n_on, 2 * n_on + 1))
@@ -453,12 +449,16 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
             # centred at t_k: (v_{k+1} - v_{k-1}) / 2 dt; the row k+1 is completed next step
             record.bridge_acc[k, ip] = 0.5 * (record.bridge_acc[k, ip] + sa)
             record.bridge_acc[k + 1, ip] = sa
-        # update bridge
+        # update bridge, and the next step's predictors in the same pass
         for i in range(n):
             a1 = res[i]
-            d[i] = d[i] + dt * v[i] + dt * dt * ((0.5 - bet) * a[i] + bet * a1)
-            v[i] = v[i] + dt * ((1.0 - gam) * a[i] + gam * a1)
-            a[i] = a1
+            d1 = d[i] + dt * v[i] + dt * dt * ((0.5 - bet) * a[i] + bet * a1)
+            v1 = v[i] + dt * ((1.0 - gam) * a[i] + gam * a1)
+            d[i], v[i], a[i] = d1, v1, a1
+            ve[i] = ve1 = v1 + cv_ * a1
+            de[i] = de1 = d1 + cd0 * v1 + cd1 * a1
+            wa[P + i] = am * a1 + ra0 * ve1
+            wk[P + i] = ra1 * ve1 + de1
         # vehicle accelerations from the condensed rows, then their update
         for ip in range(npk):
             b0 = 2 * parked.element[ip]

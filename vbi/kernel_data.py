@@ -4,8 +4,8 @@ The kernel takes arrays only; these named tuples (numba compiles attribute acces
 a plain load) gather them by concept: the scheme's constants, the bridge's band
 matrices with the factored constant part of the step's system, the parked and the
 moving vehicles with their states, the road profile, the bridge's state and the
-record buffers.  The builders here (the coefficients, the vehicles' tables and blocks,
-the twisted band factorisation) are plain Python, run once per model;
+record buffers.  The builders here (the coefficients, the vehicles' tables and blocks) are
+plain Python, run once per model; the factorisations are in :mod:`vbi.banded`;
 :mod:`vbi.simulation` calls them with values from a parameter set.
 """
 from __future__ import annotations
@@ -14,7 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .integration import P, W, band_solve_padded, contact, road, vehicle_block
+from .banded import band_factor, band_solve, block_factor, inverse_columns  # noqa: F401  (re-exported)
+from .integration import P, W, contact, road, vehicle_block
 
 
 class Scheme(NamedTuple):
@@ -64,12 +65,10 @@ class BridgeMatrices(NamedTuple):
         run along contiguous rows.
     rayleigh_mass, rayleigh_stiffness : float
         Rayleigh coefficients of [c_b] = a0 [m_b] + a1 [k_b]: a0 (1/s), a1 (s).
-    effective_factor : ndarray, shape (n, 7)
-        Twisted LU factor (:func:`band_factor`) of the constant part of
-        the effective matrix: beam, parked vehicles' blocks, and the supported
-        deflections as identity rows.
-    middle_inverse : ndarray, shape (3, 3)
-        The factor's middle block, inverted.
+    effective_blocks : ndarray, shape (n / 2, 3, 4)
+        Twisted block LU factor (:func:`block_factor`) of the constant part of the
+        effective matrix: beam, parked vehicles' blocks, and the supported deflections
+        as identity rows.
     effective_inverse : ndarray, shape (n, n)
         Row ``j``: column ``j`` of the constant part's inverse
         (:func:`inverse_columns`).
@@ -86,8 +85,7 @@ class BridgeMatrices(NamedTuple):
     stiffness_band_t: np.ndarray
     rayleigh_mass: float
     rayleigh_stiffness: float
-    effective_factor: np.ndarray
-    middle_inverse: np.ndarray
+    effective_blocks: np.ndarray
     effective_inverse: np.ndarray
     fixed_dofs: np.ndarray
     length: float
@@ -271,96 +269,6 @@ def add_parked_blocks(band: np.ndarray, parked: ParkedVehicles, scheme: Scheme) 
         for j in range(4):
             for i in range(4):
                 band[b0 + i, P + j - i] += N[i] * u[j]
-
-
-# ----------------------------------------------------------------------------- band factor
-def band_factor(B: np.ndarray) -> np.ndarray:
-    """Twisted LU factorisation (no pivoting) of a band matrix, in place.
-
-    Parameters
-    ----------
-    B : ndarray, shape (n, 7), n >= 3
-        Band storage ``B[i, 3 + j - i] = A[i, j]`` of a matrix that needs no pivoting
-        (e.g. diagonally dominant or symmetric positive definite).  Overwritten by the
-        factors: rows ``< m`` and ``>= m + 3`` (``m = (n - 3) // 2``) hold the
-        multipliers, the reciprocal pivot and the upper factor divided by the pivot.
-
-    Returns
-    -------
-    ndarray, shape (3, 3)
-        Inverse of the middle block ``m .. m+2`` after the elimination from both ends.
-
-    Notes
-    -----
-    Pivots ``0 .. m-1`` are eliminated downwards and ``n-1 .. m+3`` upwards; the two
-    sides do not couple (half-bandwidth 3) and meet in the middle 3 x 3 block.  Each
-    sweep of :func:`vbi.integration.band_solve_padded` is then two independent chains of
-    about n / 2 dependent operations, which the processor overlaps.  Plain Python: it
-    runs once per model.
-    """
-    n = B.shape[0]
-    if B.ndim != 2 or B.shape[1] != W or n < P:
-        raise ValueError(f"band of shape {B.shape}: must be (n, {W}) with n >= {P}")
-    m = (n - P) // 2
-    for k in range(m):                                   # downwards
-        inv = 1.0 / B[k, P]
-        for i in range(k + 1, k + P + 1):
-            li = B[i, P + k - i] * inv
-            B[i, P + k - i] = li
-            B[i, P + k + 1 - i:P + k + P + 1 - i] -= li * B[k, P + 1:W]
-        B[k, P + 1:] *= inv
-        B[k, P] = inv
-    for k in range(n - 1, m + P - 1, -1):                # upwards
-        inv = 1.0 / B[k, P]
-        for i in range(k - 1, k - P - 1, -1):
-            li = B[i, P + k - i] * inv
-            B[i, P + k - i] = li
-            B[i, k - i:P + k - i] -= li * B[k, :P]
-        B[k, :P] *= inv
-        B[k, P] = inv
-    middle = np.array([[B[m + r, P + c - r] for c in range(P)] for r in range(P)])
-    adj = np.array([[middle[(c + 1) % P, (r + 1) % P] * middle[(c + 2) % P, (r + 2) % P]
-                     - middle[(c + 1) % P, (r + 2) % P] * middle[(c + 2) % P, (r + 1) % P]
-                     for c in range(P)] for r in range(P)])
-    det = middle[0, 0] * adj[0, 0] + middle[0, 1] * adj[1, 0] + middle[0, 2] * adj[2, 0]  # no BLAS call
-    return adj / det
-
-
-def band_solve(F: np.ndarray, middle_inverse: np.ndarray, x: np.ndarray) -> None:
-    """Solve ``A x = b`` in place with the factors of :func:`band_factor`.
-
-    Parameters
-    ----------
-    F, middle_inverse : ndarray
-        The factors and what :func:`band_factor` returned.
-    x : ndarray, shape (n,)
-        The right-hand side b, overwritten by the solution.
-    """
-    xp = np.zeros(x.shape[0] + 2 * P)
-    xp[P:P + x.shape[0]] = x
-    band_solve_padded(F, middle_inverse, xp)
-    x[:] = xp[P:P + x.shape[0]]
-
-
-def inverse_columns(F: np.ndarray, middle_inverse: np.ndarray) -> np.ndarray:
-    """The columns of ``A^{-1}`` from the factors of :func:`band_factor`.
-
-    Parameters
-    ----------
-    F, middle_inverse : ndarray
-        The factors and what :func:`band_factor` returned.
-
-    Returns
-    -------
-    ndarray, shape (n, n)
-        Row ``j`` is ``A^{-1} e_j`` (the rows for one element's DOFs are contiguous).
-    """
-    n = F.shape[0]
-    out = np.zeros((n, n))
-    for j in range(n):
-        out[j, j] = 1.0
-        band_solve(F, middle_inverse, out[j])
-    return out
 
 
 def _f64(a) -> np.ndarray:

@@ -318,7 +318,7 @@ def build_model(params: Parameters, profile) -> Model:
     The constant part of the effective matrix is ``g0 [m_b] + g1 [c_b] + g2 [k_b]`` with
     the Rayleigh [c_b] and the parked vehicles' blocks (Eqs. 23-29 at eta = 0), the
     supported deflections as identity rows; it is factored once
-    (:func:`vbi.kernel_data.band_factor`) and its inverse's columns kept for the
+    (:func:`vbi.kernel_data.block_factor`) and its inverse's columns kept for the
     moving vehicles' Woodbury correction.
     """
     check_time_step(params)
@@ -338,11 +338,12 @@ def build_model(params: Parameters, profile) -> Model:
     road = _road_profile(profile)
     parked = _parked_vehicles(params, road)
     kernel_data.add_parked_blocks(band, parked, scheme)
-    middle_inverse = kernel_data.band_factor(band)
+    blocks = kernel_data.block_factor(band)
+    middle_inverse = kernel_data.band_factor(band)      # in place: for the inverse's columns only
     bridge = kernel_data.BridgeMatrices(
         mass_band_t=beam.to_band(M).T.copy(), stiffness_band_t=beam.to_band(K).T.copy(),
-        rayleigh_mass=float(a0), rayleigh_stiffness=float(a1), effective_factor=band,
-        middle_inverse=middle_inverse, effective_inverse=kernel_data.inverse_columns(band, middle_inverse),
+        rayleigh_mass=float(a0), rayleigh_stiffness=float(a1), effective_blocks=blocks,
+        effective_inverse=kernel_data.inverse_columns(band, middle_inverse),
         fixed_dofs=fixed.astype(np.int64), length=float(br.length_m), n_elements=int(ne),
         contact_phi=float(beam.contact_phi(br)))
     d0, q0 = static_equilibrium(params, profile)
