@@ -16,7 +16,7 @@ roughness are evaluated at ``t_a``.
 
 Each step solves for the new bridge accelerations with the constant part of the effective
 matrix (banded beam + parked vehicles), factored once by a twisted block LU over the
-nodes' 2 x 2 blocks (:func:`vbi.kernel_data.block_factor`: each sweep is two independent
+nodes' 2 x 2 blocks (:func:`vbi.banded.block_factor`: each sweep is two independent
 chains of n / 4 nodes).  A vehicle on the bridge adds a rank-one block ``{N} {u}^T`` on one element's
 4 DOFs once its body DOF is condensed out; the Woodbury identity accounts for these with the
 element's precomputed inverse columns and an m x m system (m vehicles on the bridge).
@@ -56,7 +56,7 @@ def numerical_frequency(f_hz, dt_s: float, alpha_m: float = 0.5, alpha_f: float 
 # ----------------------------------------------------------------------------- block algebra
 @njit(cache=True, error_model="numpy")
 def block_solve(f, x):
-    """Solve in place with the twisted block LU factor ``f`` of :func:`vbi.kernel_data.block_factor`.
+    """Solve in place with the twisted block LU factor ``f`` of :func:`vbi.banded.block_factor`.
 
     Parameters
     ----------

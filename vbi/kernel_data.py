@@ -66,7 +66,7 @@ class BridgeMatrices(NamedTuple):
     rayleigh_mass, rayleigh_stiffness : float
         Rayleigh coefficients of [c_b] = a0 [m_b] + a1 [k_b]: a0 (1/s), a1 (s).
     effective_blocks : ndarray, shape (n / 2, 3, 4)
-        Twisted block LU factor (:func:`block_factor`) of the constant part of the
+        Twisted block LU factor (:func:`vbi.banded.block_factor`) of the constant part of the
         effective matrix: beam, parked vehicles' blocks, and the supported deflections
         as identity rows.
     effective_inverse : ndarray, shape (n, n)

@@ -318,7 +318,7 @@ def build_model(params: Parameters, profile) -> Model:
     The constant part of the effective matrix is ``g0 [m_b] + g1 [c_b] + g2 [k_b]`` with
     the Rayleigh [c_b] and the parked vehicles' blocks (Eqs. 23-29 at eta = 0), the
     supported deflections as identity rows; it is factored once
-    (:func:`vbi.kernel_data.block_factor`) and its inverse's columns kept for the
+    (:func:`vbi.banded.block_factor`) and its inverse's columns kept for the
     moving vehicles' Woodbury correction.
     """
     check_time_step(params)
