@@ -16,34 +16,6 @@ def test_numerical_frequency_is_the_trapezoidal_phase_error():
     assert integration.numerical_frequency(31.61, 1e-5, 0.3, 0.4)[0] == pytest.approx(31.61, rel=1e-6)
 
 
-def _random_band(rng, n, dominant=10.0):
-    A = np.zeros((n, n))
-    for i in range(n):
-        for j in range(max(0, i - 3), min(n, i + 4)):
-            A[i, j] = rng.normal()
-        A[i, i] += dominant             # diagonally dominant: no pivoting needed
-    return A
-
-
-@pytest.mark.parametrize("n", [3, 4, 5, 6, 7, 8, 9, 20, 21, 122])
-def test_twisted_band_factor_solves_like_dense(n):
-    rng = np.random.default_rng(n)
-    A = _random_band(rng, n)
-    B = beam.to_band(A)
-    middle_inverse = kernel_data.band_factor(B)
-    b = rng.normal(size=n)
-    x = b.copy()
-    kernel_data.band_solve(B, middle_inverse, x)
-    np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
-    # the padded form the kernel uses, and the columns of the inverse
-    xp = np.concatenate([np.zeros(3), b, np.zeros(3)])
-    banded.band_solve_padded(B, middle_inverse, xp)
-    assert np.array_equal(xp[3:-3], x) and not xp[:3].any() and not xp[-3:].any()
-    G = kernel_data.inverse_columns(B, middle_inverse)
-    np.testing.assert_allclose(A @ G.T, np.eye(n), rtol=0, atol=1e-12)
-
-
 def _random_block_tridiagonal(rng, nodes, dominant=10.0):
     A = np.zeros((2 * nodes, 2 * nodes))
     for k in range(nodes):
@@ -60,7 +32,7 @@ def test_twisted_block_factor_solves_like_dense(nodes):
     A = _random_block_tridiagonal(rng, nodes)
     B = beam.to_band(A)
     B0 = B.copy()
-    f = kernel_data.block_factor(B)
+    f = banded.block_factor(B)
     assert np.array_equal(B, B0)                       # the band is not modified
     assert not f[0, 0].any() and not f[-1, 0].any()    # no multiplier at the ends
     b = rng.normal(size=2 * nodes)
@@ -68,34 +40,59 @@ def test_twisted_block_factor_solves_like_dense(nodes):
     integration.block_solve(f, x)
     np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-12)
     np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
+    G = banded.inverse_columns(f)                      # the columns of the inverse
+    np.testing.assert_allclose(A @ G.T, np.eye(2 * nodes), rtol=0, atol=1e-12)
 
 
 def test_block_factor_refuses_what_it_cannot_factor():
     with pytest.raises(ValueError, match="n even"):
-        kernel_data.block_factor(np.ones((5, 7)))
+        banded.block_factor(np.ones((5, 7)))
     A = _random_block_tridiagonal(np.random.default_rng(0), 4)
     A[0, 3] = 1.0                                      # w_0 coupled to theta_1: fine
-    kernel_data.block_factor(beam.to_band(A))
+    banded.block_factor(beam.to_band(A))
     A[2, 7] = 0.0
     A[3, 6] = 1.0                                      # theta_1 coupled to w_3: not block-tridiagonal
     with pytest.raises(ValueError, match="block-tridiagonal"):
-        kernel_data.block_factor(beam.to_band(A))
+        banded.block_factor(beam.to_band(A))
 
 
-def test_block_factor_of_the_paper_effective_matrix_matches_the_band_factor():
-    # the kernel's step matrix: both factorisations solve it alike, to round-off
+def _dense(B):
+    n = B.shape[0]
+    A = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - 3), min(n, i + 4)):
+            A[i, j] = B[i, 3 + j - i]
+    return A
+
+
+def test_block_factor_of_the_paper_effective_matrix_solves_like_dense():
+    # the kernel's step matrix (beam, parked cars, supports), and the columns of its inverse
     from vbi import simulation
-    model = simulation.build_model(paper(), None)
-    n = model.bridge.effective_inverse.shape[0]
+    params = paper()
+    model = simulation.build_model(params, None)
+    br, scheme = model.bridge, model.scheme
+    M, K = beam.assemble(params.bridge)
+    a0, a1 = beam.rayleigh_coefficients(params.bridge)
+    S = (scheme.mass_coefficient * M + scheme.damping_coefficient * (a0 * M + a1 * K)
+         + scheme.stiffness_coefficient * K)
+    S[br.fixed_dofs, :] = 0.0
+    S[:, br.fixed_dofs] = 0.0
+    S[br.fixed_dofs, br.fixed_dofs] = 1.0
+    band = beam.to_band(S)
+    kernel_data.add_parked_blocks(band, model.parked, scheme)
+    A = _dense(band)
+    n = A.shape[0]
     b = np.random.default_rng(3).normal(size=n)
-    b[model.bridge.fixed_dofs] = 0.0
+    b[br.fixed_dofs] = 0.0
     x = b.copy()
-    integration.block_solve(model.bridge.effective_blocks, x)
-    np.testing.assert_allclose(x, model.bridge.effective_inverse.T @ b, rtol=1e-11, atol=1e-14 * np.abs(x).max())
-    assert np.all(x[model.bridge.fixed_dofs] == 0.0)
+    integration.block_solve(br.effective_blocks, x)
+    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-11, atol=1e-14 * np.abs(x).max())
+    assert np.all(x[br.fixed_dofs] == 0.0)
+    np.testing.assert_allclose(br.effective_inverse, np.linalg.inv(A).T, rtol=1e-10,
+                               atol=1e-12 * np.abs(br.effective_inverse).max())
 
 
-def test_twisted_band_factor_of_the_paper_stiffness():
+def test_twisted_block_factor_of_the_paper_stiffness():
     # the beam's stiffness with the supports as identity rows: SPD, entries ~1e11 N/m
     bridge = paper().bridge
     _, K = beam.assemble(bridge)
@@ -103,11 +100,10 @@ def test_twisted_band_factor_of_the_paper_stiffness():
     K[fixed, :] = 0.0
     K[:, fixed] = 0.0
     K[fixed, fixed] = 1.0
-    B = beam.to_band(K)
-    middle_inverse = kernel_data.band_factor(B)
+    f = banded.block_factor(beam.to_band(K))
     b = np.random.default_rng(0).normal(size=K.shape[0])
     x = b.copy()
-    kernel_data.band_solve(B, middle_inverse, x)
+    integration.block_solve(f, x)
     np.testing.assert_allclose(x, np.linalg.solve(K, b), rtol=1e-9, atol=0)
 
 

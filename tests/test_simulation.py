@@ -254,7 +254,7 @@ def test_no_import_cycle_and_the_kernel_at_the_bottom():
     list(graphlib.TopologicalSorter(graph).static_order())  # raises CycleError on a cycle
     assert graph["integration"] == set()                  # the kernel imports nothing from vbi
     assert graph["banded"] == {"integration"}             # the factorisations: the kernel's constants only
-    assert graph["kernel_data"] == {"banded", "integration"}
+    assert graph["kernel_data"] == {"integration"}
     assert not graph["parameters"] & {"beam", "integration", "kernel_data", "simulation"}
     assert not graph["beam"] & {"kernel_data", "simulation"}
 

@@ -14,7 +14,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .banded import band_factor, band_solve, block_factor, inverse_columns  # noqa: F401  (re-exported)
 from .integration import P, W, contact, road, vehicle_block
 
 
@@ -71,7 +70,7 @@ class BridgeMatrices(NamedTuple):
         as identity rows.
     effective_inverse : ndarray, shape (n, n)
         Row ``j``: column ``j`` of the constant part's inverse
-        (:func:`inverse_columns`).
+        (:func:`vbi.banded.inverse_columns`).
     fixed_dofs : ndarray of int64
         The supported DOFs.
     length : float

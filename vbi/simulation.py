@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import __version__
-from . import beam, integration, kernel_data
+from . import banded, beam, integration, kernel_data
 from . import traffic as traffic_mod
 from .errors import InputFileError, ParameterError
 from .parameters import Parameters, to_json
@@ -248,7 +248,7 @@ def static_equilibrium(params: Parameters, profile=None) -> tuple[np.ndarray, np
     -----
     Solves ``[k_b]_ff {u}_f = {F}_f`` with ``{F} = -sum_i (m_v + m_w) g {N_i}`` (Eqs. 10
     and 32 at rest), the loads spread with the contact shape functions (Eq. 7), by
-    :func:`vbi.kernel_data.band_factor` (no pivoting: [k_b]_ff is SPD), so the result
+    :func:`vbi.banded.block_factor` (no pivoting: [k_b]_ff is SPD), so the result
     does not depend on the number of BLAS threads.
     """
     br = params.bridge
@@ -264,9 +264,8 @@ def static_equilibrium(params: Parameters, profile=None) -> tuple[np.ndarray, np
     d0 = np.zeros(n)               # the load {F}, then the solution
     for i, e in enumerate(parked.element):
         d0[2 * e:2 * e + 4] -= (parked.body_mass[i] + parked.wheel_mass[i]) * g * parked.shape[i]
-    band = beam.to_band(K)
-    # the kernel's own band factorisation, not LAPACK: the bits do not depend on BLAS threads
-    kernel_data.band_solve(band, kernel_data.band_factor(band), d0)
+    # the kernel's own factorisation, not LAPACK: the bits do not depend on BLAS threads
+    integration.block_solve(banded.block_factor(beam.to_band(K)), d0)
     q0 = np.array([parked.shape[i] @ d0[2 * e:2 * e + 4] + parked.elevation[i]
                    for i, e in enumerate(parked.element)], dtype=float)
     return d0, q0
@@ -338,12 +337,11 @@ def build_model(params: Parameters, profile) -> Model:
     road = _road_profile(profile)
     parked = _parked_vehicles(params, road)
     kernel_data.add_parked_blocks(band, parked, scheme)
-    blocks = kernel_data.block_factor(band)
-    middle_inverse = kernel_data.band_factor(band)      # in place: for the inverse's columns only
+    blocks = banded.block_factor(band)
     bridge = kernel_data.BridgeMatrices(
         mass_band_t=beam.to_band(M).T.copy(), stiffness_band_t=beam.to_band(K).T.copy(),
         rayleigh_mass=float(a0), rayleigh_stiffness=float(a1), effective_blocks=blocks,
-        effective_inverse=kernel_data.inverse_columns(band, middle_inverse),
+        effective_inverse=banded.inverse_columns(blocks),
         fixed_dofs=fixed.astype(np.int64), length=float(br.length_m), n_elements=int(ne),
         contact_phi=float(beam.contact_phi(br)))
     d0, q0 = static_equilibrium(params, profile)
