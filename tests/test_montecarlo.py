@@ -162,3 +162,27 @@ def test_study_file_and_its_mistakes(tmp_path):
     cs = montecarlo_study.cases(spec, parameters.paper(), load_settings(), seeds=(spec.keep_record_seeds,
                                                                                 spec.keep_record_seeds + 1))
     assert [c.keep_record for c in cs] == ["vehicle", "none"] * len(spec.classes)
+
+
+def test_workers_keep_the_memory_they_free():
+    """In a fresh process (the setting lasts for the process): a freed 41 MB block is reused,
+    so allocating it again faults no pages in (above 32 MB glibc would map it afresh each time)."""
+    import subprocess
+    import sys
+    code = """
+import resource, sys
+import numpy as np
+from vbi import montecarlo
+ok = montecarlo.retain_freed_memory()
+a = np.ones((1_700_000, 3)); del a
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(5):
+    b = np.ones((1_700_000, 3)); del b
+print(ok, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    if not sys.platform.startswith("linux"):
+        assert out[0] == "False"
+        return
+    assert out[0] == "True"
+    assert int(out[1]) < 50         # without it, each allocation maps fresh zeroed pages: ~1,300 faults here
