@@ -10,7 +10,9 @@ settings, sensors, durations, levels, methods) and the package's source, so any 
 again reads it back.  The records come through the simulation cache
 (:func:`vbi.cache.cached_simulate`) with ``keep_records: vehicle`` (the vehicle channels,
 ~17 MB a record; ``all``: ~52 MB with the bridge channels; ``none``: simulated in memory):
-chapter 6 keeps the same draws, so these chapters read them instead of simulating again.
+chapter 6 keeps the same draws, so these chapters read them instead of simulating again
+(:func:`vbi.montecarlo_study.seed_record`: classes B and C from the kept records of the smooth
+road and class A, :mod:`vbi.superposition`).
 
 The settings live in ``parameters/inspection.yaml`` (:func:`load_inspection`).  Traffic,
 roughness, the "p %" noise and the sensor noise are drawn from the seed on independent streams

@@ -1,13 +1,15 @@
-"""The Monte Carlo identification study (book chapter 6): per seed, one simulation and every
-noise level, noise definition and method; over seeds, :func:`vbi.montecarlo.map_seeds`.
+"""The Monte Carlo identification study (book chapter 6): per seed, two simulations and every
+road class, noise level, noise definition and method; over seeds, :func:`vbi.montecarlo.map_seeds`.
 
 ``parameters/montecarlo.yaml`` (:func:`load_study`) gives the seeds, road classes, levels,
 definitions and methods; :func:`cases` turns it into one :class:`SeedCase` per (class, seed);
-:func:`seed_study` is the picklable task; :func:`run_study` fans it out.  Each seed is simulated
-and analysed in one pass; only the records of the first seeds, which chapters 7 and 9 analyse
+:func:`seed_study` analyses one, :func:`seed_group_study` the classes of one seed (the picklable
+task); :func:`run_study` fans the seeds out.  Each seed is simulated once on the smooth road and
+once on class A, the other classes derived by linearity in the roughness
+(:mod:`vbi.superposition`); only the records of the first seeds, which chapters 7 and 9 analyse
 too, are kept in the simulation cache, and only their vehicle channels (``keep_records``: a
-whole record is ~52 MB, its vehicle channels ~17 MB, the per-seed rows ~30 kB).  The speed
-comes from linearity in the noise (:func:`seed_study`, Notes).
+whole record is ~52 MB, its vehicle channels ~17 MB, the per-seed rows ~30 kB).  The rest of the
+speed comes from linearity in the noise (:func:`seed_study`, Notes).
 """
 from __future__ import annotations
 
@@ -53,13 +55,36 @@ def seed_record(params, keep: str = "none", duration_s: float | None = None):
     """The record of a parameter set as the ensemble chapters get it: simulated in memory
     (``keep="none"``) or through :func:`vbi.cache.cached_simulate` keeping ``keep``
     (:data:`KEEP_RECORDS`: ``"vehicle"`` channels or ``"all"``), so chapters asking for the
-    same draw share one simulation."""
-    from . import simulation
-    from .cache import cached_simulate
-    if keep != "none":
-        return cached_simulate(params, duration_s=duration_s, channels=keep)
-    kw = {} if duration_s is None else {"duration_s": duration_s}
-    return simulation.simulate(params, progress=False, **kw)
+    same draw share one simulation.  A road class other than A is derived from the records of
+    the smooth road and of class A of the same seed (:mod:`vbi.superposition`), which are the
+    ones simulated (and kept), so every chapter gets the same bits for it."""
+    return _SeedRecords(keep, duration_s).get(params)
+
+
+class _SeedRecords:
+    """The records of one seed's parameter sets (:func:`seed_record`), each simulation run at
+    most once: the classes of a seed share the smooth road's and class A's."""
+
+    def __init__(self, keep: str, duration_s: float | None) -> None:
+        self.keep, self.duration_s, self._done = keep, duration_s, {}
+
+    def get(self, params):
+        from . import superposition
+        from .parameters import to_json
+        if superposition.derivable(params):
+            return superposition.combine(*(self.get(p) for p in superposition.basis(params)), params)
+        key = to_json(params)
+        if key not in self._done:
+            self._done[key] = self._simulate(params)
+        return self._done[key]
+
+    def _simulate(self, params):
+        from . import simulation
+        from .cache import cached_simulate
+        if self.keep != "none":
+            return cached_simulate(params, duration_s=self.duration_s, channels=self.keep)
+        kw = {} if self.duration_s is None else {"duration_s": self.duration_s}
+        return simulation.simulate(params, progress=False, **kw)
 
 
 def _record_of(case: SeedCase):
@@ -179,6 +204,39 @@ def seed_study(case: SeedCase) -> list[dict]:
     (:class:`_Spectra`, equal to :func:`vbi.oma.fdd.fdd` up to round-off), the correlations of
     the decimated ``x`` and ``z`` every level's SSI input (:class:`_Correlations`).
     """
+    return _analyse(case, _record_of(case))
+
+
+def seed_group_study(group: Sequence[SeedCase]) -> list[list[dict]]:
+    """:func:`seed_study` of the cases of one seed that differ in their road class only, the
+    records simulated once for all of them (:func:`seed_record`: the smooth road's and class
+    A's; the other classes derived); one list of rows per case, in order."""
+    from .parameters import Parameters
+    group = list(group)
+    if len({_seed_key(c) for c in group}) > 1:
+        raise ValueError("seed_group_study: the cases must differ in their road class only")
+    records = _SeedRecords(group[0].keep_record, group[0].duration_s) if group else None
+    return [_analyse(c, records.get(Parameters.from_dict(c.params))) for c in group]
+
+
+def _seed_key(case: SeedCase) -> str:
+    """Digest of a case with its road class left out (the cases :func:`seed_group_study` groups)."""
+    from .montecarlo import item_digest
+    params = {**case.params, "roughness": {**case.params["roughness"], "iso_class": "none"}}
+    return item_digest(dataclasses.replace(case, params=params))
+
+
+def seed_groups(cases_: Sequence[SeedCase]) -> list[tuple[SeedCase, ...]]:
+    """The cases grouped by seed (all but the road class equal: the items of
+    :func:`run_groups`, one :func:`seed_group_study` each), groups in order of their first case."""
+    groups: dict[str, list[SeedCase]] = {}
+    for c in cases_:
+        groups.setdefault(_seed_key(c), []).append(c)
+    return [tuple(g) for g in groups.values()]
+
+
+def _analyse(case: SeedCase, rec) -> list[dict]:
+    """The rows of :func:`seed_study` from the case's record."""
     from .oma.detection import detect
     from .oma.method_rows import efdd_rows, mode_rows, ssi_rows
     from .oma.noise import noise_sigma
@@ -187,7 +245,6 @@ def seed_study(case: SeedCase) -> list[dict]:
     from .oma.study import reference_modes
     from .oma.thresholds import shape_mac_threshold
     from .parameters import Parameters
-    rec = _record_of(case)
     params = Parameters.from_dict(case.params)
     s = Settings.from_dict(case.settings)
     fs, xs = float(rec.fs), np.asarray(rec.sensor_x, float)
@@ -318,14 +375,37 @@ def run_study(cases_: Sequence[SeedCase], *, jobs: int | None = None, progress: 
 def run_groups(groups: Sequence[Sequence[SeedCase]], *, jobs: int | None = None, progress: bool = True,
                cache_dir: str | os.PathLike | None = None) -> list[list[dict]]:
     """:func:`run_study` of several lists of cases in one process pool (no idle workers between
-    the lists); the rows of each list, in order."""
+    the lists); the rows of each list, in order.  The items are the seeds
+    (:func:`seed_groups`): each worker simulates a seed once for all its road classes."""
     groups = [list(g) for g in groups]
-    results = map_seeds(seed_study, [c for g in groups for c in g], jobs=jobs, progress=progress, cache_dir=cache_dir)
-    out, k = [], 0
-    for g in groups:
-        out.append([r for rows in results[k:k + len(g)] for r in rows])
-        k += len(g)
-    return out
+    seeds = seed_groups([c for g in groups for c in g])
+    results = map_seeds(seed_group_study, seeds, jobs=jobs, progress=progress, cache_dir=cache_dir)
+    rows = {}
+    for group, result in zip(seeds, results):
+        for c, r in zip(group, result):
+            rows[id(c)] = r
+    return [[r for c in g for r in rows[id(c)]] for g in groups]
+
+
+def n_simulations(cases_: Sequence[SeedCase]) -> int:
+    """How many simulations the records of these cases take (:func:`seed_record`: a seed's
+    classes other than A cost none beyond the smooth road's and class A's)."""
+    from . import superposition
+    from .parameters import Parameters, to_json
+    runs = set()
+    for group in seed_groups(cases_):
+        for c in group:
+            p = Parameters.from_dict(c.params)
+            runs.update((_seed_key(c), to_json(b)) for b in (superposition.basis(p) if superposition.derivable(p)
+                                                              else (p,)))
+    return len(runs)
+
+
+def pending(cases_: Sequence[SeedCase], *, cache_dir: str | os.PathLike | None = None) -> list[SeedCase]:
+    """The cases :func:`run_groups` would compute (their seed's results not in the cache)."""
+    from .montecarlo import pending as pending_items
+    seeds = seed_groups(cases_)
+    return [c for i in pending_items(seed_group_study, seeds, cache_dir=cache_dir) for c in seeds[i]]
 
 
 #: Columns of the study's CSV (:func:`write_rows`), in order.
