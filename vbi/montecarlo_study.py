@@ -87,11 +87,6 @@ class _SeedRecords:
         return simulation.simulate(params, progress=False, **kw)
 
 
-def _record_of(case: SeedCase):
-    from . import parameters
-    return seed_record(parameters.Parameters.from_dict(case.params), case.keep_record, case.duration_s)
-
-
 def _unit_noise(seed: int, shape) -> np.ndarray:
     """The seed's unit noise ``z`` (standard normal, independent per channel): stream
     :func:`vbi.oma.noise.noise_generator` ``(seed, 0)``, which no noisy level otherwise uses."""
@@ -100,58 +95,66 @@ def _unit_noise(seed: int, shape) -> np.ndarray:
 
 
 class _Spectra:
-    """FDD of ``x + sigma z`` for any per-channel ``sigma`` at one resolution, by linearity: the
-    segment spectra ``X`` of ``x`` and ``Z`` of ``z`` are computed once, and so are the cross
-    densities ``G_xx, G_xz, G_zz``; ``G_y = G_xx + G_xz S + S G_zx + S G_zz S`` (``S = diag(sigma)``)."""
+    """FDD of ``y = sum_b c_b x_b`` for any per-channel coefficients ``c_b``, at one resolution,
+    by linearity: the segment spectra of the signals ``x_b`` (the records a seed's classes are
+    combined from, then the unit noise ``z``) are computed once, and so are their cross
+    densities ``G_ab``; ``G_y = sum_ab C_a G_ab C_b`` (``C_b = diag(c_b)``)."""
 
-    def __init__(self, a: np.ndarray, z: np.ndarray, fs: float, resolution_hz: float, s) -> None:
+    def __init__(self, signals: Sequence[np.ndarray], fs: float, resolution_hz: float, s) -> None:
         from .oma import fdd
         opts = (fs, resolution_hz, s.window, s.overlap, s.detrend)
-        X, self.w, self.nperseg, self.noverlap, self.K = fdd._spectra(a, *opts)
-        both = np.concatenate([X, fdd._spectra(z, *opts)[0]])
-        self.G = fdd._cross(both, self.w, fs, self.nperseg, self.K)      # (lines, 2m, 2m)
-        self.m, self.fs, self.window = a.shape[1], fs, s.window
+        X, self.w, self.nperseg, self.noverlap, self.K = fdd._spectra(signals[0], *opts)
+        stacked = np.concatenate([X] + [fdd._spectra(x, *opts)[0] for x in signals[1:]])
+        self.G = fdd._cross(stacked, self.w, fs, self.nperseg, self.K)      # (lines, b m, b m)
+        self.m, self.fs, self.window = signals[0].shape[1], fs, s.window
         self.dof = fdd.welch_dof(self.w, self.nperseg - self.noverlap, self.K)
 
-    def fdd(self, sigma: np.ndarray, max_hz: float | None = None):
-        """:func:`vbi.oma.fdd.fdd` of ``x + sigma z`` (equal up to round-off and the phase of
-        the singular vectors); lines above ``max_hz`` (if given) are left at zero."""
+    def fdd(self, coef: np.ndarray, max_hz: float | None = None):
+        """:func:`vbi.oma.fdd.fdd` of ``y`` (``coef``: shape (signals, m); equal up to round-off
+        and the phase of the singular vectors); lines above ``max_hz`` (if given) left at zero."""
         from .oma import fdd
         f = np.fft.rfftfreq(self.nperseg, 1.0 / self.fs)
         n = len(f) if max_hz is None else min(len(f), int(np.searchsorted(f, max_hz)) + 1)
         sv = np.zeros((len(f), self.m))
         u1 = np.zeros((len(f), self.m), complex)
-        sv[:n], u1[:n] = fdd.decompose(_combine(self.G[:n], self.m, sigma))
+        sv[:n], u1[:n] = fdd.decompose(_combine(self.G[:n], self.m, coef))
         return fdd.FddResult(frequency_hz=f, singular_values=sv, first_vector=u1, fs_hz=self.fs,
                              nperseg=self.nperseg, noverlap=self.noverlap, n_segments=self.K, dof=self.dof,
                              window=self.window)
 
 
-def _combine(R: np.ndarray, m: int, sigma: np.ndarray) -> np.ndarray:
-    """Second moments of ``x + sigma z`` from those of the stacked ``[x, z]``, shape (..., 2m, 2m)."""
-    sr, sc = sigma[None, :, None], sigma[None, None, :]
-    return R[:, :m, :m] + R[:, :m, m:] * sc + sr * R[:, m:, :m] + sr * R[:, m:, m:] * sc
+def _combine(R: np.ndarray, m: int, coef: np.ndarray) -> np.ndarray:
+    """Second moments of ``y = sum_b c_b x_b`` from those of the stacked ``[x_1, x_2, ...]``,
+    shape (..., b m, b m); ``coef`` (b, m).  Signals with zero coefficients are left out, so a
+    record on its own gives the same bits whatever else was stacked with it."""
+    use = [b for b in range(coef.shape[0]) if coef[b].any()]
+    out = None
+    for a in use:
+        for b in use:
+            t = coef[a][None, :, None] * R[:, a * m:(a + 1) * m, b * m:(b + 1) * m] * coef[b][None, None, :]
+            out = t if out is None else out + t
+    return np.zeros(R.shape[:1] + (m, m), R.dtype) if out is None else out
 
 
 class _Correlations:
-    """SSI-cov from the correlations of the decimated clean record and unit noise, combined for
-    any ``sigma``: ``R_y = R_xx + R_xz S + S R_zx + S R_zz S`` (``S = diag(sigma)``)."""
+    """SSI-cov from the correlations of the decimated signals (as :class:`_Spectra`), combined
+    for any coefficients: ``R_y = sum_ab C_a R_ab C_b``."""
 
-    def __init__(self, a: np.ndarray, z: np.ndarray, fs: float, options: dict) -> None:
+    def __init__(self, signals: Sequence[np.ndarray], fs: float, options: dict) -> None:
         from .oma import ssi
         self.opts = dict(options)
         q, i = self.opts["decimation"], self.opts["block_rows"]
-        both = np.hstack([ssi.decimate(a, q), ssi.decimate(z, q)])
-        self.R = ssi.correlations(both, 2 * i - 1)
-        self.m, self.fs, self.dt, self.n = a.shape[1], fs, q / fs, both.shape[0]
+        stacked = np.hstack([ssi.decimate(x, q) for x in signals])
+        self.R = ssi.correlations(stacked, 2 * i - 1)
+        self.m, self.fs, self.dt, self.n = signals[0].shape[1], fs, q / fs, stacked.shape[0]
 
-    def result(self, sigma: np.ndarray, sensor_x_m):
-        """:func:`vbi.oma.ssi.ssi_cov` (the settings' options, its default band) of ``x + sigma z``."""
+    def result(self, coef: np.ndarray, sensor_x_m):
+        """:func:`vbi.oma.ssi.ssi_cov` (the settings' options, its default band) of ``y``."""
         import dataclasses as dc
         from .oma import ssi, stabilisation as st
         o, m = self.opts, self.m
         orders = list(range(o["min_order"], o["max_order"] + 1, o["order_step"]))
-        models = ssi.state_space_models(ssi.block_toeplitz(_combine(self.R, m, sigma), o["block_rows"]), m, orders)
+        models = ssi.state_space_models(ssi.block_toeplitz(_combine(self.R, m, coef), o["block_rows"]), m, orders)
         diagram = st.stabilisation_diagram([ssi.modal_parameters(A, C, self.dt) for A, C in models], orders,
                                            **{k: o[k] for k in ("frequency_tol", "damping_tol", "mac_min",
                                                                 "max_damping")})
@@ -204,19 +207,53 @@ def seed_study(case: SeedCase) -> list[dict]:
     (:class:`_Spectra`, equal to :func:`vbi.oma.fdd.fdd` up to round-off), the correlations of
     the decimated ``x`` and ``z`` every level's SSI input (:class:`_Correlations`).
     """
-    return _analyse(case, _record_of(case))
+    return seed_group_study([case])[0]
 
 
 def seed_group_study(group: Sequence[SeedCase]) -> list[list[dict]]:
-    """:func:`seed_study` of the cases of one seed that differ in their road class only, the
-    records simulated once for all of them (:func:`seed_record`: the smooth road's and class
-    A's; the other classes derived); one list of rows per case, in order."""
-    from .parameters import Parameters
+    """:func:`seed_study` of the cases of one seed that differ in their road class only; one
+    list of rows per case, in order.
+
+    The records are simulated once for all of them (:func:`seed_record`: the smooth road's and
+    class A's, the other classes derived), and so is everything linear: a derived class's
+    spectra and correlations are combined from those of the two simulated records, exactly as
+    the noise is (:class:`_Spectra`), so a seed's classes share their transforms.  A case's
+    rows are the same bits in any group (a simulated record enters alone: :func:`_combine`).
+    """
+    from . import superposition
+    from .oma.settings import Settings
+    from .parameters import Parameters, to_json
     group = list(group)
+    if not group:
+        return []
     if len({_seed_key(c) for c in group}) > 1:
         raise ValueError("seed_group_study: the cases must differ in their road class only")
-    records = _SeedRecords(group[0].keep_record, group[0].duration_s) if group else None
-    return [_analyse(c, records.get(Parameters.from_dict(c.params))) for c in group]
+    records = _SeedRecords(group[0].keep_record, group[0].duration_s)
+    params = [Parameters.from_dict(c.params) for c in group]
+    weights = []            # per case: {simulated parameter set (JSON): coefficient}
+    for p in params:
+        if superposition.derivable(p):
+            smooth, ref = superposition.basis(p)
+            k = superposition.scale(p)
+            weights.append({to_json(ref): k, to_json(smooth): 1.0 - k})
+        else:
+            weights.append({to_json(p): 1.0})
+    simulated = {to_json(q): q for p in params for q in (superposition.basis(p) if superposition.derivable(p)
+                                                         else (p,))}
+    keys = list(dict.fromkeys(k for w in weights for k in w))
+    signals = [np.ascontiguousarray(records.get(simulated[k]).vehicle_acc, dtype=float) for k in keys]
+    first = records.get(simulated[keys[0]])
+    s, methods = Settings.from_dict(group[0].settings), group[0].methods
+    fs = float(first.fs)
+    signals.append(_unit_noise(params[0].seed, signals[0].shape))
+    sp = _Spectra(signals, fs, s.resolution_hz, s)
+    same = abs(s.efdd_resolution_hz - s.resolution_hz) < 1e-12
+    sp_e = _Spectra(signals, fs, s.efdd_resolution_hz, s) if "efdd" in methods and not same else sp
+    cor = _Correlations(signals, fs, s.ssi_options()) if "ssi" in methods else None
+    m = signals[0].shape[1]
+    return [_analyse(c, records.get(p), (sp, sp_e, cor),
+                     np.array([np.full(m, w.get(k, 0.0)) for k in keys]))
+            for c, p, w in zip(group, params, weights)]
 
 
 def _seed_key(case: SeedCase) -> str:
@@ -235,8 +272,10 @@ def seed_groups(cases_: Sequence[SeedCase]) -> list[tuple[SeedCase, ...]]:
     return [tuple(g) for g in groups.values()]
 
 
-def _analyse(case: SeedCase, rec) -> list[dict]:
-    """The rows of :func:`seed_study` from the case's record."""
+def _analyse(case: SeedCase, rec, shared, coef: np.ndarray) -> list[dict]:
+    """The rows of :func:`seed_study` from the case's record ``rec``, the ``shared`` transforms
+    ``(FDD spectra, EFDD spectra, correlations)`` of :func:`seed_group_study` and the record's
+    coefficients ``coef`` (signals but the noise, m) in them."""
     from .oma.detection import detect
     from .oma.method_rows import efdd_rows, mode_rows, ssi_rows
     from .oma.noise import noise_sigma
@@ -248,18 +287,14 @@ def _analyse(case: SeedCase, rec) -> list[dict]:
     params = Parameters.from_dict(case.params)
     s = Settings.from_dict(case.settings)
     fs, xs = float(rec.fs), np.asarray(rec.sensor_x, float)
-    a = np.ascontiguousarray(rec.vehicle_acc, dtype=float)
+    a = rec.vehicle_acc
     ref = reference_modes(params.bridge, xs, s.n_reference_modes, sign_min_fraction=s.sign_min_fraction)
     vb = characterise_vehicle(params.instrumented, fs, s.vehicle_duration_s or a.shape[0] / fs, seed=params.seed,
                               settings=s)
     bands = [vb.band_hz]
     t_mac = shape_mac_threshold(a.shape[1], s.false_alarm_probability)
     tol = s.match_relative_tolerance
-    z = _unit_noise(params.seed, a.shape)
-    sp = _Spectra(a, z, fs, s.resolution_hz, s)
-    same = abs(s.efdd_resolution_hz - s.resolution_hz) < 1e-12
-    sp_e = _Spectra(a, z, fs, s.efdd_resolution_hz, s) if "efdd" in case.methods and not same else sp
-    cor = _Correlations(a, z, fs, s.ssi_options()) if "ssi" in case.methods else None
+    sp, sp_e, cor = shared
     info = {"seed": int(params.seed), "roughness_class": params.roughness.iso_class}
     labels = set(ref.labels)
     rows: list[dict] = []
@@ -271,18 +306,19 @@ def _analyse(case: SeedCase, rec) -> list[dict]:
                          r["definition"] == case.definitions[0]]
                 continue
             sigma = p * unit[d]
-            F = sp.fdd(sigma)
+            c = np.vstack([coef, sigma[None, :]])
+            F = sp.fdd(c)
             ident = detect(F, sensor_x_m=xs, exclusion_bands_hz=bands, **s.detection_options())
             named = [r for r in mode_rows(ident, ref, noise_level=p, relative_tolerance=tol, min_mac=t_mac)
                      if r.mode in labels]
             out = {"fdd": named}
             if "efdd" in case.methods:
                 top = max((r.frequency_hz for r in named if r.frequency_hz is not None), default=None)
-                F_e = F if sp_e is sp else (sp_e.fdd(sigma, 1.5 * top) if top is not None else None)
+                F_e = F if sp_e is sp else (sp_e.fdd(c, 1.5 * top) if top is not None else None)
                 out["efdd"] = efdd_rows(named, F_e, ident.resolution_hz, s, xs) if F_e is not None else \
                     [dataclasses.replace(r, method="efdd") for r in named]
             if cor is not None:
-                out["ssi"] = [r for r in ssi_rows(cor.result(sigma, xs), ref, bands, noise_level=p,
+                out["ssi"] = [r for r in ssi_rows(cor.result(c, xs), ref, bands, noise_level=p,
                                                   relative_tolerance=tol, min_mac=t_mac) if r.mode in labels]
             rows += [_flat(info, d, r) for mth in case.methods for r in out[mth]]
     return rows
