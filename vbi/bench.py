@@ -15,6 +15,7 @@ import os
 import platform
 import resource
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -97,7 +98,10 @@ def montecarlo_throughput(params_path, n: int = 4, roughness_class: str = "A") -
     -------
     dict
         ``mc_jobs``; ``mc_cold_runs_per_min``: a fresh ``python`` process, its imports
-        included; ``mc_warm_runs_per_min``: in this process (package imported, kernel compiled).
+        included; ``mc_warm_runs_per_min``: in this process (package imported, kernel compiled);
+        ``mc_study_runs_per_min``: ``n / 2`` seeds of every class of the study
+        (``mc_study_classes``) as chapter 6 runs them (:func:`vbi.montecarlo_study.run_groups`:
+        a seed's classes share two simulations and their transforms), in this process.
     """
     import subprocess
     from . import montecarlo_study as ms, parameters
@@ -112,8 +116,16 @@ def montecarlo_throughput(params_path, n: int = 4, roughness_class: str = "A") -
     t = time.perf_counter()
     ms.map_seeds(ms.seed_study, cs, progress=False, cache=False)
     warm = time.perf_counter() - t
+    # as chapter 6 runs: every class of each seed, two simulations per seed (vbi.superposition)
+    spec = ms.load_study()
+    cs = ms.cases(spec, parameters.load(params_path), load_settings(), seeds=range(90201, 90201 + max(1, n // 2)))
+    with tempfile.TemporaryDirectory() as d:
+        t = time.perf_counter()
+        ms.run_groups([cs], progress=False, cache_dir=d)
+        study = time.perf_counter() - t
     return {"mc_jobs": usable_cores(), "mc_runs": n, "mc_cold_runs_per_min": round(60.0 * n / cold, 1),
-            "mc_warm_runs_per_min": round(60.0 * n / warm, 1)}
+            "mc_warm_runs_per_min": round(60.0 * n / warm, 1), "mc_study_runs": len(cs),
+            "mc_study_classes": "".join(spec.classes), "mc_study_runs_per_min": round(60.0 * len(cs) / study, 1)}
 
 
 def identification_timings(record, settings, repeat: int = 3) -> dict:
