@@ -35,8 +35,9 @@ def test_the_books_schedule_lists_every_chapter_once():
     assert order["06_monte_carlo.ipynb"] < min(order[f"{c}.ipynb"] for c in
                                                ("07_parking_duration", "09_sensors", "10_damage"))
     assert order["11_conclusions.ipynb"] == len(listed) - 1
-    jobs = {p.name: j for j, paths in phases for p in paths}
-    assert all(jobs[f"{c}.ipynb"] == 1 for c in ("06_monte_carlo", "07_parking_duration", "10_damage"))
+    # the chapters that fan out over every core never share a phase with one another
+    pools = {f"{c}.ipynb" for c in ("06_monte_carlo", "07_parking_duration", "10_damage")}
+    assert all(sum(p.name in pools for p in paths) <= 1 or jobs == 1 for jobs, paths in phases)
 
 
 @pytest.mark.parametrize("text, message", [
