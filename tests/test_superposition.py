@@ -84,6 +84,13 @@ def test_seed_groups_and_their_simulations():
         montecarlo_study.seed_group_study([cs[0], cs[3]])
 
 
+def _same_rows(a, b):
+    """Equal rows, NaN where nothing was identified."""
+    assert len(a) == len(b)
+    for r, q in zip(a, b):
+        assert set(r) == set(q) and all(r[k] == q[k] or (r[k] != r[k] and q[k] != q[k]) for k in r), (r, q)
+
+
 @pytest.mark.slow
 def test_a_seed_group_gives_the_rows_of_its_cases(tmp_path):
     from vbi.oma.settings import load_settings
@@ -94,9 +101,8 @@ def test_a_seed_group_gives_the_rows_of_its_cases(tmp_path):
     grouped = montecarlo_study.seed_group_study(cs)
     alone = [montecarlo_study.seed_study(c) for c in cs]
     assert len(grouped) == len(alone) == 2
-    for g, a in zip(grouped, alone):            # the same rows, NaN where nothing was identified
-        assert len(g) == len(a) and all(set(r) == set(q) and all(r[k] == q[k] or (r[k] != r[k] and q[k] != q[k])
-                                                                 for k in r) for r, q in zip(g, a))
+    for g, a in zip(grouped + montecarlo_study.seed_group_study(cs[::-1])[::-1], alone + alone):
+        _same_rows(g, a)                        # the same bits alone, in a group, in any order
     assert {r["roughness_class"] for r in grouped[1]} == {"C"}
     assert montecarlo_study.pending(cs, cache_dir=tmp_path) == cs
     rows_a, rows_c = montecarlo_study.run_groups([cs[:1], cs[1:]], jobs=1, progress=False, cache_dir=tmp_path)

@@ -218,7 +218,9 @@ def seed_group_study(group: Sequence[SeedCase]) -> list[list[dict]]:
     class A's, the other classes derived), and so is everything linear: a derived class's
     spectra and correlations are combined from those of the two simulated records, exactly as
     the noise is (:class:`_Spectra`), so a seed's classes share their transforms.  A case's
-    rows are the same bits in any group (a simulated record enters alone: :func:`_combine`).
+    rows are the same bits alone or in a group: the simulated records are stacked in one order
+    (class A, the smooth road), and one that a case does not use enters none of its terms
+    (:func:`_combine`).
     """
     from . import superposition
     from .oma.settings import Settings
@@ -240,7 +242,10 @@ def seed_group_study(group: Sequence[SeedCase]) -> list[list[dict]]:
             weights.append({to_json(p): 1.0})
     simulated = {to_json(q): q for p in params for q in (superposition.basis(p) if superposition.derivable(p)
                                                          else (p,))}
-    keys = list(dict.fromkeys(k for w in weights for k in w))
+    # the simulated records in one order whatever the group: class A, the smooth road, the rest
+    rank = {superposition.REFERENCE_CLASS: 0, "none": 1}
+    keys = sorted(dict.fromkeys(k for w in weights for k in w),
+                  key=lambda k: rank.get(simulated[k].roughness.iso_class, 2))
     signals = [np.ascontiguousarray(records.get(simulated[k]).vehicle_acc, dtype=float) for k in keys]
     first = records.get(simulated[keys[0]])
     s, methods = Settings.from_dict(group[0].settings), group[0].methods
