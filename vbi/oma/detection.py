@@ -7,6 +7,7 @@ No target frequencies are given: every line of the first singular value is treat
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 from dataclasses import dataclass, field
@@ -197,6 +198,7 @@ class Identification:
         return text
 
 
+@functools.lru_cache(maxsize=256)   # chi2.isf costs ~1 ms; a study asks the same few values again
 def detection_thresholds(dof: float, n_lines: int, n_channels: int, false_alarm_probability: float
                          ) -> tuple[float, float]:
     """Prominence ratio ``r`` and coherence MAC ``t`` of the detection rule.
@@ -246,6 +248,19 @@ def detection_thresholds(dof: float, n_lines: int, n_channels: int, false_alarm_
     r = float(chi2.isf(a, dof) / chi2.median(dof))
     t = 0.0 if n_channels < 2 else float(1.0 - false_alarm_probability ** (1.0 / (2.0 * (n_channels - 1))))
     return r, t
+
+
+def _window_lag(window, nperseg: int) -> int:
+    """:func:`vbi.oma.fdd.coherence_lag` of the Welch window (an FFT of it; a named window's
+    lag is computed once per length)."""
+    if isinstance(window, (str, tuple)):
+        return _named_window_lag(window, int(nperseg))
+    return coherence_lag(window_samples(window, nperseg))
+
+
+@functools.lru_cache(maxsize=16)
+def _named_window_lag(window, nperseg: int) -> int:
+    return coherence_lag(window_samples(window, nperseg))
 
 
 def _search_band(band_hz, df: float, nf: int, lag: int) -> tuple[int, int]:
@@ -353,7 +368,7 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
     nf, m = u1.shape
     x = sensor_positions(sensor_x_m, m)
     df = result.resolution_hz
-    lag_w = coherence_lag_lines or coherence_lag(window_samples(result.window, result.nperseg))
+    lag_w = coherence_lag_lines or _window_lag(result.window, result.nperseg)
     klo, khi = _search_band(band_hz, df, nf, lag_w)
     bands = _bands(exclusion_bands_hz)
     n_lines = khi - klo + 1
