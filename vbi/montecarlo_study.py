@@ -223,7 +223,9 @@ def seed_group_study(group: Sequence[SeedCase]) -> list[list[dict]]:
     (:func:`_combine`).
     """
     from . import superposition
+    from .oma.rest_test import characterise_vehicle
     from .oma.settings import Settings
+    from .oma.study import reference_modes
     from .parameters import Parameters, to_json
     group = list(group)
     if not group:
@@ -256,7 +258,13 @@ def seed_group_study(group: Sequence[SeedCase]) -> list[list[dict]]:
     sp_e = _Spectra(signals, fs, s.efdd_resolution_hz, s) if "efdd" in methods and not same else sp
     cor = _Correlations(signals, fs, s.ssi_options()) if "ssi" in methods else None
     m = signals[0].shape[1]
-    return [_analyse(c, records.get(p), (sp, sp_e, cor),
+    # the reference modes and the parked vehicle's band depend on the bridge, the cars, the
+    # record's length and the seed: the same for every class
+    xs = np.asarray(first.sensor_x, float)
+    ref = reference_modes(params[0].bridge, xs, s.n_reference_modes, sign_min_fraction=s.sign_min_fraction)
+    vb = characterise_vehicle(params[0].instrumented, fs, s.vehicle_duration_s or signals[0].shape[0] / fs,
+                              seed=params[0].seed, settings=s)
+    return [_analyse(c, records.get(p), (sp, sp_e, cor, ref, vb),
                      np.array([np.full(m, w.get(k, 0.0)) for k in keys]))
             for c, p, w in zip(group, params, weights)]
 
@@ -278,28 +286,23 @@ def seed_groups(cases_: Sequence[SeedCase]) -> list[tuple[SeedCase, ...]]:
 
 
 def _analyse(case: SeedCase, rec, shared, coef: np.ndarray) -> list[dict]:
-    """The rows of :func:`seed_study` from the case's record ``rec``, the ``shared`` transforms
-    ``(FDD spectra, EFDD spectra, correlations)`` of :func:`seed_group_study` and the record's
-    coefficients ``coef`` (signals but the noise, m) in them."""
+    """The rows of :func:`seed_study` from the case's record ``rec``, what
+    :func:`seed_group_study` shares (``(FDD spectra, EFDD spectra, correlations, reference
+    modes, vehicle band)``) and the record's coefficients ``coef`` (signals but the noise, m)."""
     from .oma.detection import detect
     from .oma.method_rows import efdd_rows, mode_rows, ssi_rows
     from .oma.noise import noise_sigma
-    from .oma.rest_test import characterise_vehicle
     from .oma.settings import Settings
-    from .oma.study import reference_modes
     from .oma.thresholds import shape_mac_threshold
     from .parameters import Parameters
     params = Parameters.from_dict(case.params)
     s = Settings.from_dict(case.settings)
     fs, xs = float(rec.fs), np.asarray(rec.sensor_x, float)
     a = rec.vehicle_acc
-    ref = reference_modes(params.bridge, xs, s.n_reference_modes, sign_min_fraction=s.sign_min_fraction)
-    vb = characterise_vehicle(params.instrumented, fs, s.vehicle_duration_s or a.shape[0] / fs, seed=params.seed,
-                              settings=s)
+    sp, sp_e, cor, ref, vb = shared
     bands = [vb.band_hz]
     t_mac = shape_mac_threshold(a.shape[1], s.false_alarm_probability)
     tol = s.match_relative_tolerance
-    sp, sp_e, cor = shared
     info = {"seed": int(params.seed), "roughness_class": params.roughness.iso_class}
     labels = set(ref.labels)
     rows: list[dict] = []
