@@ -65,20 +65,31 @@ def _dense(B):
     return A
 
 
+def _supports_as_identity(A, fixed):
+    """The supported DOFs' rows and columns of a dense matrix replaced by identity ones, in place."""
+    A[fixed, :] = 0.0
+    A[:, fixed] = 0.0
+    A[fixed, fixed] = 1.0
+
+
+def _beam_step_matrix(bridge, scheme, fixed):
+    """The beam's part of the step matrix, assembled densely: g0 M + g1 (a0 M + a1 K) + g2 K,
+    the supports as identity rows."""
+    M, K = beam.assemble(bridge)
+    a0, a1 = beam.rayleigh_coefficients(bridge)
+    S = (scheme.mass_coefficient * M + scheme.damping_coefficient * (a0 * M + a1 * K)
+         + scheme.stiffness_coefficient * K)
+    _supports_as_identity(S, fixed)
+    return S
+
+
 def test_block_factor_of_the_paper_effective_matrix_solves_like_dense():
     # the kernel's step matrix (beam, parked cars, supports), and the columns of its inverse
     from vbi import simulation
     params = paper()
     model = simulation.build_model(params, None)
     br, scheme = model.bridge, model.scheme
-    M, K = beam.assemble(params.bridge)
-    a0, a1 = beam.rayleigh_coefficients(params.bridge)
-    S = (scheme.mass_coefficient * M + scheme.damping_coefficient * (a0 * M + a1 * K)
-         + scheme.stiffness_coefficient * K)
-    S[br.fixed_dofs, :] = 0.0
-    S[:, br.fixed_dofs] = 0.0
-    S[br.fixed_dofs, br.fixed_dofs] = 1.0
-    band = beam.to_band(S)
+    band = beam.to_band(_beam_step_matrix(params.bridge, scheme, br.fixed_dofs))
     kernel_data.add_parked_blocks(band, model.parked, scheme)
     A = _dense(band)
     n = A.shape[0]
@@ -96,10 +107,7 @@ def test_twisted_block_factor_of_the_paper_stiffness():
     # the beam's stiffness with the supports as identity rows: SPD, entries ~1e11 N/m
     bridge = paper().bridge
     _, K = beam.assemble(bridge)
-    fixed = beam.fixed_dofs(bridge.n_elements)
-    K[fixed, :] = 0.0
-    K[:, fixed] = 0.0
-    K[fixed, fixed] = 1.0
+    _supports_as_identity(K, beam.fixed_dofs(bridge.n_elements))
     f = banded.block_factor(beam.to_band(K))
     b = np.random.default_rng(0).normal(size=K.shape[0])
     x = b.copy()
@@ -115,13 +123,7 @@ def test_step_solve_with_vehicles_on_the_bridge_matches_the_assembled_matrix():
     model = simulation.build_model(params, None)
     br, scheme = model.bridge, model.scheme
     # the constant part assembled again, densely: beam, supports, parked vehicles' blocks
-    M, K = beam.assemble(params.bridge)
-    a0, a1 = beam.rayleigh_coefficients(params.bridge)
-    S0 = (scheme.mass_coefficient * M + scheme.damping_coefficient * (a0 * M + a1 * K)
-          + scheme.stiffness_coefficient * K)
-    S0[br.fixed_dofs, :] = 0.0
-    S0[:, br.fixed_dofs] = 0.0
-    S0[br.fixed_dofs, br.fixed_dofs] = 1.0
+    S0 = _beam_step_matrix(params.bridge, scheme, br.fixed_dofs)
     n = S0.shape[0]
     for ip, e in enumerate(model.parked.element):
         N, dN, d2N = model.parked.shape[ip], model.parked.shape_slope[ip], model.parked.shape_curvature[ip]
