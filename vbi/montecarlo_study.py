@@ -234,16 +234,9 @@ def seed_group_study(group: Sequence[SeedCase]) -> list[list[dict]]:
         raise ValueError("seed_group_study: the cases must differ in their road class only")
     records = _SeedRecords(group[0].keep_record, group[0].duration_s)
     params = [Parameters.from_dict(c.params) for c in group]
-    weights = []            # per case: {simulated parameter set (JSON): coefficient}
-    for p in params:
-        if superposition.derivable(p):
-            smooth, ref = superposition.basis(p)
-            k = superposition.scale(p)
-            weights.append({to_json(ref): k, to_json(smooth): 1.0 - k})
-        else:
-            weights.append({to_json(p): 1.0})
-    simulated = {to_json(q): q for p in params for q in (superposition.basis(p) if superposition.derivable(p)
-                                                         else (p,))}
+    terms = [[(to_json(q), q, k) for q, k in superposition.terms(p)] for p in params]
+    weights = [{key: k for key, _, k in t} for t in terms]     # per case: {simulated set (JSON): coefficient}
+    simulated = {key: q for t in terms for key, q, _ in t}
     # the simulated records in one order whatever the group: class A, the smooth road, the rest
     rank = {superposition.REFERENCE_CLASS: 0, "none": 1}
     keys = sorted(dict.fromkeys(k for w in weights for k in w),
@@ -436,13 +429,8 @@ def n_simulations(cases_: Sequence[SeedCase]) -> int:
     classes other than A cost none beyond the smooth road's and class A's)."""
     from . import superposition
     from .parameters import Parameters, to_json
-    runs = set()
-    for group in seed_groups(cases_):
-        for c in group:
-            p = Parameters.from_dict(c.params)
-            runs.update((_seed_key(c), to_json(b)) for b in (superposition.basis(p) if superposition.derivable(p)
-                                                              else (p,)))
-    return len(runs)
+    return len({(_seed_key(c), to_json(q)) for c in cases_
+                for q, _ in superposition.terms(Parameters.from_dict(c.params))})
 
 
 def pending(cases_: Sequence[SeedCase], *, cache_dir: str | os.PathLike | None = None) -> list[SeedCase]:

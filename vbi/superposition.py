@@ -46,6 +46,17 @@ def basis(params):
             override(params, roughness__iso_class=REFERENCE_CLASS))
 
 
+def terms(params) -> list[tuple]:
+    """The simulated parameter sets the record of ``params`` is made of, with their
+    coefficients: ``[(class A, k), (smooth road, 1 - k)]`` for a derived class (the record is
+    ``k x_A + (1 - k) x_0``), else ``[(params, 1.0)]``."""
+    if not derivable(params):
+        return [(params, 1.0)]
+    smooth, reference = basis(params)
+    k = scale(params)
+    return [(reference, k), (smooth, 1.0 - k)]
+
+
 def scale(params) -> float:
     """``k = sqrt(G_d(n0) / G_d,A(n0))`` of the class of ``params`` (1 for class A, 0 smooth)."""
     r = params.roughness
