@@ -19,7 +19,7 @@ from .. import validate
 from ..csvio import csv_text, json_text
 from ..errors import ParameterError
 from ..files import atomic_write
-from .fdd import FddResult, coherence_lag, fdd, mac, normalise_shape, sensor_positions, window_samples
+from .fdd import FddResult, fdd, mac, normalise_shape, sensor_positions, window_coherence_lag
 from .floors import half_power_runs, local_floors
 from .settings import Settings
 from .thresholds import coherence_threshold, shape_mac_threshold, vector_mac_threshold
@@ -250,19 +250,6 @@ def detection_thresholds(dof: float, n_lines: int, n_channels: int, false_alarm_
     return r, t
 
 
-def _window_lag(window, nperseg: int) -> int:
-    """:func:`vbi.oma.fdd.coherence_lag` of the Welch window (an FFT of it; a named window's
-    lag is computed once per length)."""
-    if isinstance(window, (str, tuple)):
-        return _named_window_lag(window, int(nperseg))
-    return coherence_lag(window_samples(window, nperseg))
-
-
-@functools.lru_cache(maxsize=16)
-def _named_window_lag(window, nperseg: int) -> int:
-    return coherence_lag(window_samples(window, nperseg))
-
-
 def _search_band(band_hz, df: float, nf: int, lag: int) -> tuple[int, int]:
     lo_hz, hi_hz = band_hz
     klo = max(lag, 0 if lo_hz is None else int(math.ceil(lo_hz / df - 1e-9)))
@@ -368,7 +355,7 @@ def detect(result: FddResult, *, false_alarm_probability: float, floor_halfwidth
     nf, m = u1.shape
     x = sensor_positions(sensor_x_m, m)
     df = result.resolution_hz
-    lag_w = coherence_lag_lines or _window_lag(result.window, result.nperseg)
+    lag_w = coherence_lag_lines or window_coherence_lag(result.window, result.nperseg)
     klo, khi = _search_band(band_hz, df, nf, lag_w)
     bands = _bands(exclusion_bands_hz)
     n_lines = khi - klo + 1

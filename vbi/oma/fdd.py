@@ -5,6 +5,7 @@ Plain functions over arrays ``x`` (samples x channels) sampled at ``fs_hz``, in 
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -132,6 +133,19 @@ def coherence_lag(w: np.ndarray, tol: float = 0.01) -> int:
         if spec[d] ** 2 < tol:
             return d
     return max(1, n // 2)
+
+
+def window_coherence_lag(window, nperseg: int) -> int:
+    """:func:`coherence_lag` of the Welch window ``window`` (:func:`window_samples`) of
+    ``nperseg`` samples; a named window's lag (an FFT of it) is computed once per length."""
+    if isinstance(window, (str, tuple)):
+        return _named_window_lag(window, int(nperseg))
+    return coherence_lag(window_samples(window, nperseg))
+
+
+@functools.lru_cache(maxsize=16)
+def _named_window_lag(window, nperseg: int) -> int:
+    return coherence_lag(window_samples(window, nperseg))
 
 
 def segment_plan(n_samples: int, fs_hz: float, resolution_hz: float, overlap: float) -> tuple[int, int, int]:

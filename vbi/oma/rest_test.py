@@ -15,7 +15,7 @@ import numpy as np
 from .. import validate, vehicles
 from ..errors import ParameterError
 from .detection import Identification, detect, detection_thresholds
-from .fdd import coherence_lag, fdd, window_samples
+from .fdd import fdd, window_coherence_lag
 from .settings import EXCITATIONS, Settings
 
 #: Tag of the rest test's random stream ("VEHI").
@@ -220,7 +220,7 @@ def vehicle_band(y: Any, fs_hz: float, *, settings: Settings, source: str = "mea
     f, s1 = res.frequency_hz, res.s1
     df = res.resolution_hz
     nf = len(f)
-    lag = settings.coherence_lag_lines or coherence_lag(window_samples(res.window, res.nperseg))
+    lag = settings.coherence_lag_lines or window_coherence_lag(res.window, res.nperseg)
 
     def averaged(h):
         s = _line_average(s1, h)
