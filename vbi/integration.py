@@ -371,6 +371,12 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
     me, on = np.empty(nm, np.int64), np.empty(nm, np.int64)
     C = np.empty((4, 5))         # Woodbury workspace, grown if more are on the bridge
     ra0, ra1 = bridge.rayleigh_mass, bridge.rayleigh_stiffness
+    # the first step's bridge predictors (the later steps': in the bridge update)
+    for i in range(n):
+        ve[i] = v[i] + cv_ * a[i]
+        de[i] = d[i] + cd0 * v[i] + cd1 * a[i]
+        wa[P + i] = am * a[i] + ra0 * ve[i]       # M (am a0) + (a0 M) ve  (Rayleigh C)
+        wk[P + i] = ra1 * ve[i] + de[i]           # (a1 K) ve + K de
     for k in range(k0, k1):
         tn = k * dt
         ta = tn + (1.0 - af) * dt
@@ -385,14 +391,8 @@ def run_steps(k0, k1, scheme, bridge, parked, moving, road_profile, gravity, sta
             active[counters[1]] = j
             counters[1] += 1
             counters[0] += 1
-        # bridge predictors (later steps: in the update) and the residual of the constant part
-        if k == k0:
-            for i in range(n):
-                ve[i] = v[i] + cv_ * a[i]
-                de[i] = d[i] + cd0 * v[i] + cd1 * a[i]
-                wa[P + i] = am * a[i] + ra0 * ve[i]       # M (am a0) + (a0 M) ve  (Rayleigh C)
-                wk[P + i] = ra1 * ve[i] + de[i]           # (a1 K) ve + K de
-        # over the transposed band: the rows are independent and vectorise
+        # the residual of the constant part, over the transposed band: the rows are
+        # independent and vectorise
         for i in range(n):
             s = 0.0
             for c in range(W):
