@@ -58,6 +58,11 @@ $(STAMP): environment.lock pyproject.toml
 	  && UV_LINK_MODE=copy $(VENV)/bin/uv pip install --python $(VENV_PY) --require-hashes -r environment.lock; } \
 	|| $(PIP) install --progress-bar off --require-hashes -r environment.lock
 	$(PIP) install --progress-bar off --no-deps --no-build-isolation -e .
+	@# bytecode of the installed packages, once: where PYTHONDONTWRITEBYTECODE is set (this
+	@# project's machines) neither installer writes it and Python never caches it, so every
+	@# process compiled scipy, matplotlib & co. from source again (imports 3.5 s instead of 1.5 s)
+	$(VENV_PY) -m compileall -q -j 0 $(VENV)/lib > /dev/null \
+	  || echo "make: compileall could not compile some installed files; they compile on import" >&2
 	@# the venv's python3 kernelspec: kernels over IPC sockets (vbi/notebook_kernel.py)
 	$(VENV_PY) -m vbi.notebook_kernel install
 	@# build matplotlib's font cache now, not on stderr inside the first notebook
