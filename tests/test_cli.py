@@ -163,6 +163,27 @@ def test_identify_prints_tables_and_writes_csv(tmp_path, capsys):
     assert "3.90 |  3.90" in line
 
 
+def test_identify_several_methods_prints_damping_next_to_the_truth(tmp_path, capsys):
+    from vbi.csvio import read_table_csv
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=300.0)
+    out = tmp_path / "table.csv"
+    code, text, err = run(["identify", str(run_npz), "--noise", "0", "--method", "fdd", "efdd", "ssi",
+                           "--out", str(out)], capsys)
+    assert code == 0 and err == f"vbi: wrote {out}\n"
+    rows = read_table_csv(out)
+    assert {r["method"] for r in rows} == {"fdd", "efdd", "ssi"}
+    # Tables 6/7 and their notes are FDD's; the other methods get their own table, damping in %
+    section = text[text.index("damping ratio (%) by method"):].splitlines()
+    for method in ("efdd", "ssi"):
+        line = next(l for l in section if l.split()[:2] == ["I", method])
+        r = next(r for r in rows if r["method"] == method and r["mode"] == "I")
+        zeta_true = r["reference_damping_ratio"]
+        assert 0.005 < zeta_true < 0.02                                  # the coupled system's, ~1 %
+        assert f"/{100 * zeta_true:5.2f}" in line                         # the reference column
+        assert r["status"] == "detected" and f"/{100 * r['damping_ratio']:5.2f}" in line
+    assert text.count("Undetected modes") <= 1 and "by method" not in text[:text.index("Table 6")]
+
+
 def test_identify_bad_input_exit_2_and_nothing_written(tmp_path, capsys):
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not a zip file")
@@ -353,6 +374,31 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     # without positions: channel numbers; with --params, positions must come from somewhere
     code, _, err = run(["identify", str(csv_path), "--params", PAPER, "--sensor-x", "1", "2"], capsys)
     assert code == 2 and "--sensor-x = [1, 2]" in err and "3 finite positions" in err
+
+
+def test_identify_field_record_prints_method_and_damping(tmp_path, capsys):
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
+    csv_path = tmp_path / "r.csv"
+    assert cli.main(["export", str(run_npz), "--out", str(csv_path)]) == 0
+    capsys.readouterr()
+    code, text, _ = run(["identify", str(csv_path), "--method", "fdd", "ssi"], capsys)
+    assert code == 0 and "method" in text and "zeta (%)" in text
+    cols = {m: [l.split() for l in text.splitlines() if l.split()[1:3] == ["detected", m]] for m in ("fdd", "ssi")}
+    assert cols["fdd"] and all(c[4] == "-" for c in cols["fdd"])            # FDD: no damping
+    zeta = sorted(float(c[4]) for c in cols["ssi"])
+    assert zeta and all(0.1 < z < 5.0 for z in zeta)                         # SSI: damping in %
+
+
+@pytest.mark.parametrize("argv, methods", [
+    ([], None),
+    (["--method", "ssi"], ["ssi"]),
+    (["--method", "fdd", "efdd", "ssi"], ["fdd", "efdd", "ssi"]),
+    (["--method", "fdd", "--method", "ssi"], ["fdd", "ssi"]),
+    (["--method", "efdd", "ssi", "--method", "fdd"], ["efdd", "ssi", "fdd"]),
+])
+def test_identify_methods_several_names_or_repeated(argv, methods):
+    args = cli.build_parser().parse_args(["identify", "run.npz", *argv])
+    assert args.methods == methods
 
 
 @pytest.mark.parametrize("argv, words", [

@@ -128,8 +128,10 @@ def _add_identify_args(p: argparse.ArgumentParser) -> None:
                    help="sensor positions along the bridge, m, one per channel (replace the file's)")
     p.add_argument("--vehicle-band", type=float, nargs=2, default=None, metavar=("F1", "F2"),
                    help="band (Hz) of the parked vehicle's own mode, set aside (instead of the rest test)")
-    p.add_argument("--method", dest="methods", action="append", default=None, choices=("fdd", "efdd", "ssi"),
-                   help="identification method (repeatable; default fdd)")
+    p.add_argument("--method", dest="methods", action="extend", nargs="+", default=None, metavar="METHOD",
+                   choices=("fdd", "efdd", "ssi"),
+                   help="identification methods: fdd, efdd, ssi (several, e.g. --method fdd ssi, or repeated; "
+                        "default fdd)")
     p.add_argument("--noise", type=float, nargs="+", default=None, metavar="P",
                    help="noise levels p added (0.1 = 10 %%; default: the settings' for RUN.npz or with --params, "
                         "else 0)")
@@ -158,8 +160,10 @@ def _cmd_identify(args) -> int:
         from .oma.study import identify_record
         from .field_identification import check_methods
         from .record import Record
+        methods = check_methods(args.methods)
+        damping = bool(set(methods.get("methods", ())) - {"fdd"})   # next to the coupled system's
         table = identify_record(Record.load(path), noise_levels=levels, seed=args.seed, settings=settings,
-                                source=path, **check_methods(args.methods))
+                                source=path, reference_damping=damping, **methods)
     else:
         from . import fieldio
         from .field_identification import identify_field

@@ -156,7 +156,8 @@ def _vehicle_line(v: VehicleBand | None, table: IdentificationTable) -> str:
 
 def format_field(table: IdentificationTable, names: Sequence[str] = ()) -> str:
     """Plain-text result of :func:`identify_field`: one block per noise level, one line per mode
-    or peak (label, status, frequency in Hz, reference in Hz, MAC with it, shape at the sensors)."""
+    or peak and method (label, status, method, frequency in Hz, damping ratio in % for EFDD and
+    SSI-cov, reference in Hz, MAC with it, shape at the sensors)."""
     out = io.StringIO()
     w = out.write
     xs = table.sensor_x_m
@@ -164,8 +165,8 @@ def format_field(table: IdentificationTable, names: Sequence[str] = ()) -> str:
       + (f" ({', '.join(names)})" if names else "") + f", FDD resolution {table.resolution_hz:.4f} Hz, "
       f"noise = {table.noise_definition} ratio, seed {table.seed}\n")
     w(_vehicle_line(table.vehicle, table))
-    head = f"{'mode':<10}{'status':<11}{'f (Hz)':>9}{'ref (Hz)':>10}{'MAC':>7}  " + "  ".join(
-        f"{f'x={v:g}':>8}" for v in xs)
+    head = (f"{'mode':<10}{'status':<11}{'method':<7}{'f (Hz)':>9}{'zeta (%)':>9}{'ref (Hz)':>10}{'MAC':>7}  "
+            + "  ".join(f"{f'x={v:g}':>8}" for v in xs))
     for level in table.noise_levels:
         w(f"\n{level * 100:g} % added noise\n{head}\n")
         for r in table.rows:
@@ -173,7 +174,8 @@ def format_field(table: IdentificationTable, names: Sequence[str] = ()) -> str:
                 continue
             f = r.frequency_hz if r.frequency_hz is not None else r.candidate_hz
             shape = "  ".join(f"{v:+8.3f}" for v in r.shape) if r.shape is not None else ""
-            w(f"{r.mode:<10}{r.status:<11}{_num(f, 3, 9)}{_num(r.reference_hz, 3, 10)}"
+            z = None if r.damping_ratio is None else 100 * r.damping_ratio
+            w(f"{r.mode:<10}{r.status:<11}{r.method:<7}{_num(f, 3, 9)}{_num(z, 2, 9)}{_num(r.reference_hz, 3, 10)}"
               f"{_num(r.mac_theory, 3, 7)}  {shape}".rstrip() + "\n")
     return out.getvalue()
 

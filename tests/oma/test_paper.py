@@ -4,7 +4,7 @@ import pytest
 
 from vbi import parameters
 from vbi.errors import ParameterError
-from vbi.oma.paper import compare_with_paper, format_comparison, load_paper_results, paper_rows
+from vbi.oma.paper import compare_with_paper, format_comparison, format_methods, load_paper_results, paper_rows
 from vbi.oma.settings import load_settings
 from vbi.oma.study import identify_record
 
@@ -102,3 +102,4 @@ def test_format_comparison_prints_both_tables(book_table, paper_results):
     assert "3.90 |  3.90" in line                                  # theory: ours | paper
     assert "undet." in next(l for l in text.splitlines() if l.startswith("III "))   # the paper's 30 % column
     assert "Parked vehicle (simulated, ground_acceleration)" in text
+    assert "by method" not in text and format_methods(book_table) == ""     # FDD only: no method table

@@ -304,11 +304,12 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
     for lv in levels:
         parts = []
         for kind in ("vehicle", "unmatched"):
-            fr = [r.frequency_hz for r in table.rows if r.mode == kind and abs(r.noise_level - lv) < 1e-9]
+            fr = [r.frequency_hz for r in table.rows
+                  if r.method == "fdd" and r.mode == kind and abs(r.noise_level - lv) < 1e-9]
             if fr:
                 parts.append(f"{kind} " + ", ".join(f"{v:.2f}" for v in fr))
         w(f"  {lv * 100:g} % noise: {'; '.join(parts) if parts else 'none'}\n")
-    und = [r for r in table.rows if r.status == "undetected"]
+    und = [r for r in table.rows if r.method == "fdd" and r.status == "undetected"]
     if und:
         w("Undetected modes (strongest candidate within the matching tolerance):\n")
         for r in und:
@@ -319,4 +320,38 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
                   f"prominence {r.prominence_ratio:.2f} (> {r.prominence_threshold:.2f} needed), coherence "
                   f"{r.coherence_mac:.3f} at +-{r.coherence_lag_lines} lines (> {r.coherence_threshold:.3f} needed), "
                   f"shape MAC {_fmt(r.candidate_mac, 3, 5)} (>= {r.mac_threshold:.4f} needed)\n")
+    w(format_methods(table, labels))
+    return out.getvalue()
+
+
+def format_methods(table: IdentificationTable, modes: Sequence[str] | None = None) -> str:
+    """Plain-text frequencies and damping of the methods other than FDD (EFDD, SSI-cov), one line
+    per mode and method, a cell per noise level: ``f (Hz) / zeta (%)``, ``undet.`` where the
+    method did not find the mode; the first cell is the reference (the bare beam's frequency,
+    the coupled system's damping where known).  Empty if the table has FDD rows only."""
+    methods = [m for m in table.methods if m != "fdd"]
+    if not methods:
+        return ""
+    if modes is None:
+        modes = list(dict.fromkeys(r.mode for r in table.rows if r.status == "detected" or r.mode[:1] != "P"))
+    levels = list(table.noise_levels)
+
+    def cell(f, z):
+        return f"{_fmt(f, 2, 6)} /{'    -' if z is None else f'{100 * z:5.2f}'}"
+
+    out = io.StringIO()
+    w = out.write
+    w("\nFrequency (Hz) / damping ratio (%) by method; reference: bare-beam frequency, coupled-system damping\n")
+    w(f"{'mode':<6}{'method':<8}{'reference':>15}" + "".join(f"{f'{lv * 100:g} % noise':>16}" for lv in levels) + "\n")
+    for mode in modes:
+        for m in methods:
+            rows = [table.row(mode, lv, m) for lv in levels]
+            known = [r for r in rows if r is not None]
+            if not known:
+                continue
+            line = f"{mode:<6}{m:<8}{cell(known[0].reference_hz, known[0].reference_damping_ratio):>15}"
+            for r in rows:
+                det = r is not None and r.status == "detected"
+                line += f"{cell(r.frequency_hz, r.damping_ratio) if det else 'undet.':>16}"
+            w(line + "\n")
     return out.getvalue()
