@@ -182,6 +182,10 @@ def test_identify_several_methods_prints_damping_next_to_the_truth(tmp_path, cap
         assert f"/{100 * zeta_true:5.2f}" in line                         # the reference column
         assert r["status"] == "detected" and f"/{100 * r['damping_ratio']:5.2f}" in line
     assert text.count("Undetected modes") <= 1 and "by method" not in text[:text.index("Table 6")]
+    # without FDD the paper's (FDD) tables are not filled with "undet.": they are left out
+    code, text, _ = run(["identify", str(run_npz), "--noise", "0", "--method", "ssi"], capsys)
+    assert code == 0 and "Table 6 -" not in text and "Tables 6 and 7 (FDD): not compared" in text
+    assert next(l for l in text.splitlines() if l.split()[:2] == ["I", "ssi"])
 
 
 def test_identify_bad_input_exit_2_and_nothing_written(tmp_path, capsys):

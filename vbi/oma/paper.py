@@ -223,7 +223,9 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
     str
         The header (record, FDD, noise definition, parked vehicle, detection thresholds),
         Table 6 (frequencies), Table 7 (shapes), the other peaks at each level and, for each
-        undetected mode, the strongest candidate and the thresholds it missed.
+        undetected mode, the strongest candidate and the thresholds it missed; then
+        :func:`format_methods` (EFDD, SSI-cov).  Tables 6 and 7 are FDD's: without FDD among
+        the table's methods only the methods' table is given.
     """
     t6, t7 = paper["table6"], paper["table7"]
     plev = [float(v) for v in t6["noise_levels"]]
@@ -258,6 +260,10 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
     w(f"Each cell: this study | paper (paper: {', '.join(f'{k} {v}' for k, v in cond.items()) or 'see Table 6'})\n\n")
 
     labels = list(t6["modes"].keys())
+    if "fdd" not in table.methods:     # the paper's tables are FDD's
+        w("Tables 6 and 7 (FDD): not compared, FDD is not among the methods run (add fdd to --method)\n")
+        w(format_methods(table, labels))
+        return out.getvalue()
     head = "Table 6 - natural frequencies (Hz)\nmode   theoretical   " + "".join(
         f"{f'{lv * 100:g} % noise':>16}" for lv in levels) + "\n"
     w(head)
