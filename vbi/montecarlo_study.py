@@ -162,7 +162,8 @@ class _Correlations:
         modes, cluster = st.select_modes(diagram, band_hz=band, cluster_distance=o["cluster_distance"],
                                          min_cluster_fraction=o["min_cluster_fraction"], sensor_x_m=sensor_x_m)
         return ssi.SsiResult(modes=modes, diagram=dc.replace(diagram, cluster=cluster), fs_hz=self.fs,
-                             n_samples=self.n, settings=dict(o, band_hz=list(band)))
+                             n_samples=self.n, settings=dict(o, band_hz=list(band)),
+                             sensor_x_m=None if sensor_x_m is None else tuple(float(v) for v in sensor_x_m))
 
 
 def _flat(info: dict, d: str, r) -> dict:

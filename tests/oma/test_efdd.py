@@ -106,6 +106,7 @@ def test_brief_case_at_500_hz(brief_record):
         assert mac(np.array(m.shape), np.array(shape)) > 0.99
     lines = r.to_csv().splitlines()
     assert lines[0].startswith("method,requested_hz,peak_hz,frequency_hz,damping_ratio") and len(lines) == 4
+    assert lines[0].endswith(",status,shape_x7.5,shape_x15,shape_x22.5")           # not s1..s3 (singular values)
     assert r.to_dict()["modes"][0]["status"] == "ok"
 
 

@@ -1,5 +1,6 @@
 """SSI-cov (vbi.oma.ssi): exact correlations of a known system, synthetic records with known
 modes, the paper's record against the reference damping, and bad input."""
+import dataclasses
 import math
 
 import numpy as np
@@ -125,6 +126,9 @@ def test_diagram_flags_and_clusters(brief_record, tmp_path):
     assert len(text.splitlines()) == len(d.order) + 1
     csv_modes = r.to_csv().splitlines()
     assert csv_modes[0].startswith("method,frequency_hz,damping_ratio") and csv_modes[1].startswith("ssi,")
+    assert csv_modes[0].endswith(",max_order,shape_x7.5,shape_x15,shape_x22.5")   # not s1..s3 (singular values)
+    assert r.to_dict()["sensor_x_m"] == SENSOR_X
+    assert dataclasses.replace(r, sensor_x_m=None).to_csv().splitlines()[0].endswith(",shape_ch1,shape_ch2,shape_ch3")
     assert r.to_dict()["modes"][0]["n_poles"] == r.modes[0].n_poles
     poles = r.to_dict(include_diagram=True)["diagram"]["poles"]
     assert len(poles) == len(d.order) and sum(p["mode"] == 0 for p in poles) == r.modes[0].n_poles

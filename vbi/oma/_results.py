@@ -16,6 +16,16 @@ def csv_table(columns: list[str], rows: list[list], path=None) -> str:
     return text
 
 
+def shape_csv_columns(sensor_x_m, n_channels: int) -> list[str]:
+    """Shape columns of a result's CSV: named after the sensor positions (``shape_x7.5``, ...,
+    :func:`vbi.oma.detection.shape_columns`) when they are known, else ``shape_ch1``, ...
+    (never ``s1``, ``s2``: those are the singular values)."""
+    from .detection import shape_columns
+    if sensor_x_m is not None and len(sensor_x_m) == n_channels:
+        return shape_columns(sensor_x_m)
+    return [f"shape_ch{j + 1}" for j in range(n_channels)]
+
+
 def json_text(data: dict, path=None) -> str:
     """Indented JSON of plain data (NaN as null); written to ``path`` if given."""
     text = _json_text(data)

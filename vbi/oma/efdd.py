@@ -63,7 +63,7 @@ import scipy.fft
 from .. import validate
 from ..errors import ParameterError
 from .fdd import FddResult, fdd, mac, normalise_shape, segment_length
-from ._results import ModeArrays, csv_table, json_text
+from ._results import ModeArrays, csv_table, json_text, shape_csv_columns
 from .decrement import amplitude_range_of, decay_fit, lag_window, max_lag
 
 
@@ -249,10 +249,12 @@ class EfddResult(ModeArrays):
     requested_hz: tuple[float, ...]
     modes: tuple[EfddMode, ...]
     settings: dict
+    sensor_x_m: tuple[float, ...] | None = None   # m, if given (names the CSV's shape columns)
 
     def to_dict(self) -> dict:
         """Plain data (JSON-ready): method, settings, requested frequencies (Hz) and modes."""
         return {"method": "efdd", "settings": dict(self.settings), "requested_hz": list(self.requested_hz),
+                "sensor_x_m": None if self.sensor_x_m is None else list(self.sensor_x_m),
                 "modes": [m.to_dict() for m in self.modes]}
 
     def to_json(self, path=None) -> str:
@@ -263,7 +265,7 @@ class EfddResult(ModeArrays):
         """One row per requested frequency (``method``, ``frequency_hz``, ``damping_ratio``, ...)."""
         m = len(self.modes[0].shape) if self.modes else 0
         cols = (["method", "requested_hz", "peak_hz", "frequency_hz", "damping_ratio", "bell_low_hz",
-                 "bell_high_hz", "n_extrema", "resolution_hz", "status"] + [f"s{j + 1}" for j in range(m)])
+                 "bell_high_hz", "n_extrema", "resolution_hz", "status"] + shape_csv_columns(self.sensor_x_m, m))
         rows = [["efdd", q, md.peak_hz, md.frequency_hz, md.damping_ratio, md.bell_hz[0], md.bell_hz[1],
                  md.n_extrema, md.resolution_hz, md.status] + list(md.shape)
                 for q, md in zip(self.requested_hz, self.modes)]
@@ -328,4 +330,5 @@ def efdd(x: Any, fs_hz: float, frequencies_hz: Sequence[float], *, resolution_hz
                 "overlap": overlap, "mac_threshold": mac_threshold, "min_level": min_level,
                 "amplitude_range": list(amplitude_range), "correct_window": bool(correct_window),
                 "min_bell_halfwidths": min_bell_halfwidths}
-    return EfddResult(requested_hz=tuple(float(v) for v in frequencies_hz), modes=tuple(modes), settings=settings)
+    return EfddResult(requested_hz=tuple(float(v) for v in frequencies_hz), modes=tuple(modes), settings=settings,
+                      sensor_x_m=None if sensor_x_m is None else tuple(float(v) for v in np.ravel(sensor_x_m)))

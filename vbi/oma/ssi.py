@@ -54,7 +54,7 @@ import scipy.signal
 from .. import validate
 from ..errors import ParameterError
 from ..polyphase import fir_decimate
-from ._results import ModeArrays, csv_table, json_text
+from ._results import ModeArrays, csv_table, json_text, shape_csv_columns
 from .stabilisation import SelectedMode, StabilisationDiagram, select_modes, stabilisation_diagram
 
 MIN_SAMPLES_PER_LAG = 10  # the record (after decimation) must be >= 10 x the largest lag
@@ -255,6 +255,7 @@ class SsiResult(ModeArrays):
     fs_hz: float                   # of the input record
     n_samples: int                 # after decimation
     settings: dict
+    sensor_x_m: tuple[float, ...] | None = None   # m, if given (names the CSV's shape columns)
 
     def nearest(self, f_hz: float, relative_tolerance: float = 0.05) -> SelectedMode | None:
         """The selected mode nearest ``f_hz`` if within ``relative_tolerance * f_hz``."""
@@ -266,6 +267,7 @@ class SsiResult(ModeArrays):
     def to_dict(self, include_diagram: bool = False) -> dict:
         """Plain data: settings and modes (and every pole of the diagram if asked)."""
         d = {"method": "ssi", "fs_hz": self.fs_hz, "n_samples": self.n_samples, "settings": dict(self.settings),
+             "sensor_x_m": None if self.sensor_x_m is None else list(self.sensor_x_m),
              "modes": [m.to_dict() for m in self.modes]}
         if include_diagram:
             d["diagram"] = self.diagram.to_dict()
@@ -279,7 +281,7 @@ class SsiResult(ModeArrays):
         """One row per selected mode (``method``, ``frequency_hz``, ``damping_ratio``, ..., shape)."""
         m = self.diagram.shape.shape[1]
         cols = (["method", "frequency_hz", "damping_ratio", "n_poles", "frequency_std_hz", "damping_std",
-                 "min_order", "max_order"] + [f"s{j + 1}" for j in range(m)])
+                 "min_order", "max_order"] + shape_csv_columns(self.sensor_x_m, m))
         rows = [["ssi", md.frequency_hz, md.damping_ratio, md.n_poles, md.frequency_std_hz, md.damping_std,
                  md.min_order, md.max_order] + list(md.shape) for md in self.modes]
         return csv_table(cols, rows, path)
@@ -375,4 +377,9 @@ def ssi_cov(y: Any, fs_hz: float, *, decimation: int = 5, block_rows: int = 40, 
     modes, cluster = select_modes(diagram, band_hz=(lo, hi), cluster_distance=settings["cluster_distance"],
                                   min_cluster_fraction=settings["min_cluster_fraction"], sensor_x_m=sensor_x_m)
     diagram = dataclasses.replace(diagram, cluster=cluster)
-    return SsiResult(modes=modes, diagram=diagram, fs_hz=fs, n_samples=yd.shape[0], settings=settings)
+    return SsiResult(modes=modes, diagram=diagram, fs_hz=fs, n_samples=yd.shape[0], settings=settings,
+                     sensor_x_m=_positions(sensor_x_m))
+
+
+def _positions(sensor_x_m) -> tuple[float, ...] | None:
+    return None if sensor_x_m is None else tuple(float(v) for v in np.ravel(sensor_x_m))
