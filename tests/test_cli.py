@@ -405,6 +405,11 @@ def test_identify_methods_several_names_or_repeated(argv, methods):
     assert args.methods == methods
 
 
+def test_identify_noise_levels_several_or_repeated():
+    args = cli.build_parser().parse_args(["identify", "run.npz", "--noise", "0", "0.1", "--noise", "0.3"])
+    assert args.noise == [0.0, 0.1, 0.3]
+
+
 @pytest.mark.parametrize("argv, words", [
     (["--vehicle-band", "0.9", "0.3"], "--vehicle-band = [0.9, 0.3]: must be"),
     (["--vehicle-band", "1", "400"], "Nyquist"),
