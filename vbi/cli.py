@@ -133,8 +133,8 @@ def _add_identify_args(p: argparse.ArgumentParser) -> None:
                    help="identification methods: fdd, efdd, ssi (several, e.g. --method fdd ssi, or repeated; "
                         "default fdd)")
     p.add_argument("--noise", type=float, nargs="+", action="extend", default=None, metavar="P",
-                   help="noise levels p added (0.1 = 10 %%; several, or repeated; default: the settings' for RUN.npz or with --params, "
-                        "else 0)")
+                   help="noise levels p added (0.1 = 10 %%; several, or repeated; default: the settings' for "
+                        "RUN.npz or with --params, else 0)")
     p.add_argument("--seed", type=int, default=None, help="noise seed (default: the record's or --params' seed)")
     p.add_argument("--out", default=None, metavar="TABLE.csv", help="write the long-format result table")
     p.add_argument("--settings", default=None, metavar="YAML",
