@@ -338,8 +338,9 @@ def format_methods(table: IdentificationTable, modes: Sequence[str] | None = Non
     methods = [m for m in table.methods if m != "fdd"]
     if not methods:
         return ""
-    if modes is None:
-        modes = list(dict.fromkeys(r.mode for r in table.rows if r.status == "detected" or r.mode[:1] != "P"))
+    if modes is None:   # the reference modes, else the labels of what was detected (P1, P2, ...)
+        modes = (list(table.reference.labels) if table.reference is not None else
+                 list(dict.fromkeys(r.mode for r in table.rows if r.status == "detected")))
     levels = list(table.noise_levels)
 
     def cell(f, z):
