@@ -380,6 +380,14 @@ def test_identify_field_record_without_parameters_numbers_peaks(tmp_path, capsys
     assert code == 2 and "--sensor-x = [1, 2]" in err and "3 finite positions" in err
 
 
+def test_identify_run_with_field_options_uses_the_records_seed(tmp_path, capsys):
+    # --vehicle-band (or --sensor-x) reads a RUN.npz as a field record; its noise seed is still the run's
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
+    code, text, err = run(["identify", str(run_npz), "--vehicle-band", "0.3", "0.9", "--noise", "0.1"], capsys)
+    assert code == 0, err
+    assert text.splitlines()[0].endswith(f"seed {Record.load(run_npz).seed}") and "10 % added noise" in text
+
+
 def test_identify_field_record_prints_method_and_damping(tmp_path, capsys):
     run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
     csv_path = tmp_path / "r.csv"

@@ -178,7 +178,11 @@ def _cmd_identify(args) -> int:
             except ParameterError:
                 validate.fail("--sensor-x", args.sensor_x, f"{rec.acc.shape[1]} finite positions in metres, one per "
                               f"channel of {path} ({', '.join(rec.names)})")
-        table = identify_field(rec, settings=settings, params=params, noise_levels=levels, seed=args.seed,
+        seed = args.seed
+        if seed is None and params is None and Path(path).suffix.lower() == ".npz":
+            from .record import Record
+            seed = Record.load(path).seed      # a RUN.npz knows its seed (--seed's help)
+        table = identify_field(rec, settings=settings, params=params, noise_levels=levels, seed=seed,
                                vehicle_band_hz=args.vehicle_band, methods=args.methods)
     if study or args.paper:
         from .oma.paper import format_comparison, load_paper_results
