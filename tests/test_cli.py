@@ -388,6 +388,24 @@ def test_identify_run_with_field_options_uses_the_records_seed(tmp_path, capsys)
     assert text.splitlines()[0].endswith(f"seed {Record.load(run_npz).seed}") and "10 % added noise" in text
 
 
+def test_identify_deck_channels_of_a_run_and_of_an_export(tmp_path, capsys):
+    from vbi.csvio import read_table_csv
+    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
+    out = tmp_path / "deck.csv"
+    code, text, err = run(["identify", str(run_npz), "--deck", "--noise", "0", "--out", str(out)], capsys)
+    assert code == 0, err
+    assert "(deck_7.5, deck_15, deck_22.5)" in text.splitlines()[0]
+    rows = {r["mode"]: r for r in read_table_csv(out)}
+    for mode, f_ref in (("I", 3.896), ("II", 14.95)):           # named after the run's own bridge
+        assert rows[mode]["status"] == "detected" and abs(rows[mode]["frequency_hz"] - f_ref) < 0.02 * f_ref
+    # a file exported without the deck has none: one error line, nothing written
+    csv_path, out2 = tmp_path / "veh.csv", tmp_path / "t.csv"
+    assert cli.main(["export", str(run_npz), "--out", str(csv_path)]) == 0
+    capsys.readouterr()
+    code, _, err = run(["identify", str(csv_path), "--deck", "--out", str(out2)], capsys)
+    assert code == 2 and "no deck (deck_<x>) channel columns" in err and not out2.exists()
+
+
 def test_identify_field_record_prints_method_and_damping(tmp_path, capsys):
     run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
     csv_path = tmp_path / "r.csv"

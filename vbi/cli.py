@@ -124,6 +124,9 @@ def _add_identify_args(p: argparse.ArgumentParser) -> None:
                    help="record: RUN.npz (vbi simulate), UFF dataset 58 (.uff/.unv) or CSV (time_s,<x1>,<x2>,...)")
     p.add_argument("--params", default=None, metavar="PARAMS.yaml",
                    help="bridge (reference modes) and instrumented vehicle (rest test) of a UFF/CSV record")
+    p.add_argument("--deck", action="store_true",
+                   help="identify the deck's channels (direct measurement: a RUN.npz, or a file of `vbi export "
+                        "--bridge`) instead of the instrumented vehicles'")
     p.add_argument("--sensor-x", type=float, nargs="+", default=None, metavar="X",
                    help="sensor positions along the bridge, m, one per channel (replace the file's)")
     p.add_argument("--vehicle-band", type=float, nargs=2, default=None, metavar=("F1", "F2"),
@@ -155,7 +158,8 @@ def _cmd_identify(args) -> int:
     out = None if args.out is None else _output_path("--out", args.out, "table.csv")
     settings = load_settings(args.settings)
     path = str(args.record)
-    study = Path(path).suffix.lower() == ".npz" and not (args.params or args.sensor_x or args.vehicle_band)
+    run_npz = Path(path).suffix.lower() == ".npz"
+    study = run_npz and not (args.params or args.sensor_x or args.vehicle_band or args.deck)
     if study:
         from .oma.study import identify_record
         from .field_identification import check_methods
@@ -167,21 +171,22 @@ def _cmd_identify(args) -> int:
     else:
         from . import fieldio
         from .field_identification import identify_field
-        params = None
+        params, seed = None, args.seed
         if args.params:
             from .parameters import load
             params = load(args.params)
-        rec = fieldio.read_record(path)
+        elif run_npz:     # a RUN.npz read as a field record keeps its own bridge, vehicle and seed
+            from .record import Record, record_parameters
+            run = Record.load(path)
+            params = record_parameters(run, path)
+            seed = int(run.seed) if seed is None else seed     # as identify_record
+        rec = fieldio.read_record(path, deck=args.deck)
         if args.sensor_x is not None:
             try:
                 rec = rec.with_positions(args.sensor_x)
             except ParameterError:
                 validate.fail("--sensor-x", args.sensor_x, f"{rec.acc.shape[1]} finite positions in metres, one per "
                               f"channel of {path} ({', '.join(rec.names)})")
-        seed = args.seed
-        if seed is None and params is None and Path(path).suffix.lower() == ".npz":
-            from .record import Record
-            seed = Record.load(path).seed      # a RUN.npz knows its seed (--seed's help)
         table = identify_field(rec, settings=settings, params=params, noise_levels=levels, seed=seed,
                                vehicle_band_hz=args.vehicle_band, methods=args.methods)
     if study or args.paper:
