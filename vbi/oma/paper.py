@@ -42,7 +42,8 @@ def load_paper_results(path: str | os.PathLike | None = None) -> dict:
     data = read_yaml(p, "paper results")
     for key in ("table2", "table6", "table7"):
         if not isinstance(data, Mapping) or key not in data:
-            raise ParameterError(f"{p}: missing section {key}")
+            raise ParameterError(f"{p}: missing section {key}: not a file of published results (sections "
+                                 f"table2, table6, table7, like {default_paper_results_path().name})")
     return data
 
 
