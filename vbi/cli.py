@@ -171,16 +171,19 @@ def _cmd_identify(args) -> int:
     else:
         from . import fieldio
         from .field_identification import identify_field
+        from .record import Record, record_parameters
         params, seed = None, args.seed
+        run = Record.load(path) if run_npz else None     # read once: channels and parameters
         if args.params:
             from .parameters import load
             params = load(args.params)
-        elif run_npz:     # a RUN.npz read as a field record keeps its own bridge, vehicle and seed
-            from .record import Record, record_parameters
-            run = Record.load(path)
+        elif run is not None:     # a RUN.npz read as a field record keeps its own bridge, vehicle and seed
             params = record_parameters(run, path)
             seed = int(run.seed) if seed is None else seed     # as identify_record
-        rec = fieldio.read_record(path, deck=args.deck)
+        if run is None:
+            rec = fieldio.read_record(path, deck=args.deck)
+        else:
+            rec = fieldio.from_run(run, deck=args.deck, source=path)
         if args.sensor_x is not None:
             try:
                 rec = rec.with_positions(args.sensor_x)
