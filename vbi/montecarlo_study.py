@@ -152,6 +152,7 @@ class _Correlations:
         """:func:`vbi.oma.ssi.ssi_cov` (the settings' options, its default band) of ``y``."""
         import dataclasses as dc
         from .oma import ssi, stabilisation as st
+        from .oma._results import positions
         o, m = self.opts, self.m
         orders = list(range(o["min_order"], o["max_order"] + 1, o["order_step"]))
         models = ssi.state_space_models(ssi.block_toeplitz(_combine(self.R, m, coef), o["block_rows"]), m, orders)
@@ -163,7 +164,7 @@ class _Correlations:
                                          min_cluster_fraction=o["min_cluster_fraction"], sensor_x_m=sensor_x_m)
         return ssi.SsiResult(modes=modes, diagram=dc.replace(diagram, cluster=cluster), fs_hz=self.fs,
                              n_samples=self.n, settings=dict(o, band_hz=list(band)),
-                             sensor_x_m=None if sensor_x_m is None else tuple(float(v) for v in sensor_x_m))
+                             sensor_x_m=positions(sensor_x_m))
 
 
 def _flat(info: dict, d: str, r) -> dict:

@@ -16,6 +16,11 @@ def csv_table(columns: list[str], rows: list[list], path=None) -> str:
     return text
 
 
+def positions(sensor_x_m) -> tuple[float, ...] | None:
+    """Sensor positions (m) as the plain tuple a result keeps, or None."""
+    return None if sensor_x_m is None else tuple(float(v) for v in np.ravel(sensor_x_m))
+
+
 def shape_csv_columns(sensor_x_m, n_channels: int) -> list[str]:
     """Shape columns of a result's CSV: named after the sensor positions (``shape_x7.5``, ...,
     :func:`vbi.oma.detection.shape_columns`) when they are known, else ``shape_ch1``, ...

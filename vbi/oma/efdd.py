@@ -63,7 +63,7 @@ import scipy.fft
 from .. import validate
 from ..errors import ParameterError
 from .fdd import FddResult, fdd, mac, normalise_shape, segment_length
-from ._results import ModeArrays, csv_table, json_text, shape_csv_columns
+from ._results import ModeArrays, csv_table, json_text, positions, shape_csv_columns
 from .decrement import amplitude_range_of, decay_fit, lag_window, max_lag
 
 
@@ -331,4 +331,4 @@ def efdd(x: Any, fs_hz: float, frequencies_hz: Sequence[float], *, resolution_hz
                 "amplitude_range": list(amplitude_range), "correct_window": bool(correct_window),
                 "min_bell_halfwidths": min_bell_halfwidths}
     return EfddResult(requested_hz=tuple(float(v) for v in frequencies_hz), modes=tuple(modes), settings=settings,
-                      sensor_x_m=None if sensor_x_m is None else tuple(float(v) for v in np.ravel(sensor_x_m)))
+                      sensor_x_m=positions(sensor_x_m))

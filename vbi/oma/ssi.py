@@ -54,7 +54,7 @@ import scipy.signal
 from .. import validate
 from ..errors import ParameterError
 from ..polyphase import fir_decimate
-from ._results import ModeArrays, csv_table, json_text, shape_csv_columns
+from ._results import ModeArrays, csv_table, json_text, positions, shape_csv_columns
 from .stabilisation import SelectedMode, StabilisationDiagram, select_modes, stabilisation_diagram
 
 MIN_SAMPLES_PER_LAG = 10  # the record (after decimation) must be >= 10 x the largest lag
@@ -378,8 +378,4 @@ def ssi_cov(y: Any, fs_hz: float, *, decimation: int = 5, block_rows: int = 40, 
                                   min_cluster_fraction=settings["min_cluster_fraction"], sensor_x_m=sensor_x_m)
     diagram = dataclasses.replace(diagram, cluster=cluster)
     return SsiResult(modes=modes, diagram=diagram, fs_hz=fs, n_samples=yd.shape[0], settings=settings,
-                     sensor_x_m=_positions(sensor_x_m))
-
-
-def _positions(sensor_x_m) -> tuple[float, ...] | None:
-    return None if sensor_x_m is None else tuple(float(v) for v in np.ravel(sensor_x_m))
+                     sensor_x_m=positions(sensor_x_m))
