@@ -308,15 +308,15 @@ def format_comparison(table: IdentificationTable, paper: Mapping) -> str:
                 line += f"{cellv:>16}"
             w(line + "\n")
     w("\nOther peaks (Hz; vehicle: inside the parked vehicle's band; unmatched: not a reference mode by band and shape):\n")
+    fdd_rows = [r for r in table.rows if r.method == "fdd"]      # the notes below are FDD's too
     for lv in levels:
         parts = []
         for kind in ("vehicle", "unmatched"):
-            fr = [r.frequency_hz for r in table.rows
-                  if r.method == "fdd" and r.mode == kind and abs(r.noise_level - lv) < 1e-9]
+            fr = [r.frequency_hz for r in fdd_rows if r.mode == kind and abs(r.noise_level - lv) < 1e-9]
             if fr:
                 parts.append(f"{kind} " + ", ".join(f"{v:.2f}" for v in fr))
         w(f"  {lv * 100:g} % noise: {'; '.join(parts) if parts else 'none'}\n")
-    und = [r for r in table.rows if r.method == "fdd" and r.status == "undetected"]
+    und = [r for r in fdd_rows if r.status == "undetected"]
     if und:
         w("Undetected modes (strongest candidate within the matching tolerance):\n")
         for r in und:
@@ -345,7 +345,7 @@ def format_methods(table: IdentificationTable, modes: Sequence[str] | None = Non
     levels = list(table.noise_levels)
 
     def cell(f, z):
-        return f"{_fmt(f, 2, 6)} /{'    -' if z is None else f'{100 * z:5.2f}'}"
+        return f"{_fmt(f, 2, 6)} /{_fmt(None if z is None else 100 * z, 2, 5)}"
 
     out = io.StringIO()
     w = out.write
