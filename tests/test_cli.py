@@ -26,6 +26,13 @@ def run(argv, capsys):
     return code, out, err
 
 
+def exported_csv(run_npz, csv_path, capsys):
+    """``vbi export RUN.npz --out CSV`` (the vehicle channels), its message consumed; the path."""
+    assert cli.main(["export", str(run_npz), "--out", str(csv_path)]) == 0
+    capsys.readouterr()
+    return csv_path
+
+
 def test_modes_json(capsys):
     code, out, err = run(["modes", PAPER, "--json"], capsys)
     assert code == 0
@@ -399,18 +406,13 @@ def test_identify_deck_channels_of_a_run_and_of_an_export(tmp_path, capsys):
     for mode, f_ref in (("I", 3.896), ("II", 14.95)):           # named after the run's own bridge
         assert rows[mode]["status"] == "detected" and abs(rows[mode]["frequency_hz"] - f_ref) < 0.02 * f_ref
     # a file exported without the deck has none: one error line, nothing written
-    csv_path, out2 = tmp_path / "veh.csv", tmp_path / "t.csv"
-    assert cli.main(["export", str(run_npz), "--out", str(csv_path)]) == 0
-    capsys.readouterr()
+    csv_path, out2 = exported_csv(run_npz, tmp_path / "veh.csv", capsys), tmp_path / "t.csv"
     code, _, err = run(["identify", str(csv_path), "--deck", "--out", str(out2)], capsys)
     assert code == 2 and "no deck (deck_<x>) channel columns" in err and not out2.exists()
 
 
 def test_identify_field_record_prints_method_and_damping(tmp_path, capsys):
-    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=200.0)
-    csv_path = tmp_path / "r.csv"
-    assert cli.main(["export", str(run_npz), "--out", str(csv_path)]) == 0
-    capsys.readouterr()
+    csv_path = exported_csv(paper_like_record(tmp_path / "run.npz", duration_s=200.0), tmp_path / "r.csv", capsys)
     code, text, _ = run(["identify", str(csv_path), "--method", "fdd", "ssi"], capsys)
     assert code == 0 and "method" in text and "zeta (%)" in text
     cols = {m: [l.split() for l in text.splitlines() if l.split()[1:3] == ["detected", m]] for m in ("fdd", "ssi")}
@@ -443,10 +445,7 @@ def test_identify_noise_levels_several_or_repeated():
     (["--noise", "0.1"], "seed"),
 ])
 def test_identify_field_bad_options(tmp_path, capsys, argv, words):
-    run_npz = paper_like_record(tmp_path / "run.npz", duration_s=60.0)
-    csv_path = tmp_path / "r.csv"
-    assert cli.main(["export", str(run_npz), "--out", str(csv_path)]) == 0
-    capsys.readouterr()
+    csv_path = exported_csv(paper_like_record(tmp_path / "run.npz", duration_s=60.0), tmp_path / "r.csv", capsys)
     out = tmp_path / "t.csv"
     code, _, err = run(["identify", str(csv_path), "--out", str(out), *argv], capsys)
     assert code == 2 and words in err and err.count("\n") == 1 and not out.exists(), err
